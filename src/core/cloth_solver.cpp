@@ -72,6 +72,21 @@ ClothSolver::ClothSolver(const ClothMesh& mesh, const SolverOptions& options) : 
   buildSolveOrder();
 }
 
+void ClothSolver::setOptions(const SolverOptions& options) {
+  const std::string problems = options.validate();
+  if (!problems.empty()) throw std::invalid_argument("solver options: " + problems);
+  const BendingOptions& now = options_.bending;
+  const BendingOptions& next = options.bending;
+  if (options.areal_density != options_.areal_density || next.model != now.model ||
+      next.loose_level != now.loose_level || next.tight_level != now.tight_level ||
+      next.level_span != now.level_span || next.tight_level_offset != now.tight_level_offset ||
+      next.pin_ring != now.pin_ring) {
+    throw std::invalid_argument(
+        "solver options: areal_density and the bending model, levels and pin ring are fixed at construction");
+  }
+  options_ = options;
+}
+
 // --- stepping
 // ---------------------------------------------------------------------------------------------------
 
@@ -349,6 +364,14 @@ void ClothSolver::unpin(VertexIndex v) {
 bool ClothSolver::isPinned(VertexIndex v) const {
   checkVertex(v);
   return holder_[v] == kPinned;
+}
+
+std::vector<VertexIndex> ClothSolver::pinnedVertices() const {
+  std::vector<VertexIndex> pinned;
+  for (std::size_t v = 0; v < holder_.size(); ++v) {
+    if (holder_[v] == kPinned) pinned.push_back(static_cast<VertexIndex>(v));
+  }
+  return pinned;
 }
 
 Vec3 ClothSolver::pinForce(VertexIndex v) const {

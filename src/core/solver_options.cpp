@@ -2,8 +2,32 @@
 
 #include <cmath>
 #include <sstream>
+#include <utility>
 
 namespace sbd_cloth {
+namespace {
+
+constexpr std::pair<BendingModel, const char*> kBendingModelNames[] = {
+    {BendingModel::kNone, "none"},           {BendingModel::kCrossover, "crossover"},
+    {BendingModel::kDihedral, "dihedral"},   {BendingModel::kIsometric, "isometric"},
+    {BendingModel::kAdaptive, "adaptive"},   {BendingModel::kLod, "lod"},
+};
+
+}  // namespace
+
+const char* bendingModelName(BendingModel model) {
+  for (const auto& [value, name] : kBendingModelNames) {
+    if (value == model) return name;
+  }
+  return "unknown";
+}
+
+std::optional<BendingModel> parseBendingModel(const std::string& name) {
+  for (const auto& [value, model_name] : kBendingModelNames) {
+    if (name == model_name) return value;
+  }
+  return std::nullopt;
+}
 
 std::string SolverOptions::validate() const {
   std::ostringstream problems;
@@ -23,6 +47,22 @@ std::string SolverOptions::validate() const {
   require(finite_at_least(deformation_damping, 0.0), "deformation_damping", ">= 0 1/s", deformation_damping);
   require(finite_at_least(air_drag, 0.0), "air_drag", ">= 0 1/s", air_drag);
   require(finite_at_least(collision_thickness, 0.0), "collision_thickness", ">= 0 m", collision_thickness);
+  require(bending.loose_level == 0 || bending.loose_level >= 2, "bending.loose_level", "0 (automatic) or >= 2",
+          bending.loose_level);
+  require(bending.tight_level >= 0, "bending.tight_level", "0 (automatic) or > the loose level",
+          bending.tight_level);
+  if (bending.loose_level >= 2 && bending.tight_level != 0 && bending.tight_level <= bending.loose_level) {
+    problems << "bending.tight_level must be greater than bending.loose_level (" << bending.loose_level
+             << "), got " << bending.tight_level << "\n";
+  }
+  require(std::isfinite(bending.level_span) && bending.level_span > 0.0, "bending.level_span", "> 0",
+          bending.level_span);
+  require(bending.tight_level_offset >= 1, "bending.tight_level_offset", ">= 1", bending.tight_level_offset);
+  require(bending.pin_ring >= 0, "bending.pin_ring", ">= 0", bending.pin_ring);
+  require(finite_at_least(bending.spring_compliance, 0.0), "bending.spring_compliance", ">= 0 m/N",
+          bending.spring_compliance);
+  require(finite_at_least(bending.bending_compliance, 0.0), "bending.bending_compliance", ">= 0",
+          bending.bending_compliance);
   std::string text = problems.str();
   if (!text.empty()) text.pop_back();
   return text;

@@ -34,6 +34,13 @@ class ClothSolver {
   /// \throw std::invalid_argument if dt is not a positive finite number.
   const StepMetrics& step(double dt);
 
+  /// Replaces the options between steps, e.g. from dynamic_reconfigure: compliances, damping, substeps,
+  /// iterations, gravity and contact thickness take effect at the next step without moving the cloth.
+  /// \throw std::invalid_argument if the options fail validate(), or change what was built at construction
+  /// (areal density, the bending model, its levels, level_span, tight_level_offset or pin_ring); the old
+  /// options then stay.
+  void setOptions(const SolverOptions& options);
+
   // --- attachments -----------------------------------------------------------------------------------------
   /// Holds vertex v where it is now (inverse mass 0). Pinning a pinned vertex does nothing.
   /// \throw std::out_of_range for an unknown vertex, std::invalid_argument if v belongs to a kinematic group.
@@ -42,6 +49,8 @@ class ClothSolver {
   /// \throw std::out_of_range for an unknown vertex, std::invalid_argument if v belongs to a kinematic group.
   void unpin(VertexIndex v);
   bool isPinned(VertexIndex v) const;
+  /// Every pinned vertex, ascending.
+  std::vector<VertexIndex> pinnedVertices() const;
   /// Force the cloth exerts on pinned vertex v, N, averaged over the last step: the constraint forces
   /// (lambda * grad C / h^2, the XPBD force estimate of Macklin et al. 2016) plus the vertex's own weight,
   /// i.e. the load the support carries. Zero for a free vertex.

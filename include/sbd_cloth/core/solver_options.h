@@ -3,9 +3,48 @@
 
 #include <sbd_cloth/core/types.h>
 
+#include <optional>
 #include <string>
 
 namespace sbd_cloth {
+
+/// How the cloth resists bending and how load spreads away from pins (ALGORITHM.md section 3 and 5).
+enum class BendingModel {
+  kNone,        ///< SBD triangles only.
+  kCrossover,   ///< a distance spring across every interior edge, between the two opposite vertices
+  kDihedral,    ///< a dihedral-angle constraint per interior edge (Mueller et al. 2007)
+  kIsometric,   ///< isometric bending, constant-Q quadratic energy per interior edge (Bergou et al. 2006)
+  kAdaptive,    ///< springs to every vertex at ring 2..k: k = loose level (free) or tight level (held)
+  kLod,         ///< as kAdaptive, but only to the vertices exactly at ring k (the paper's LOD connection)
+};
+
+/// "none", "crossover", "dihedral", "isometric", "adaptive", "lod".
+const char* bendingModelName(BendingModel model);
+/// The model called `name`, or nothing for an unknown name.
+std::optional<BendingModel> parseBendingModel(const std::string& name);
+
+struct BendingOptions {
+  BendingModel model = BendingModel::kLod;
+  /// Ring level of the springs of free vertices (>= 2; 0 = automatic from the mesh, see level_span).
+  int loose_level = 0;
+  /// Ring level of the springs of pinned and grasped vertices (> loose level; 0 = loose level +
+  /// tight_level_offset).
+  int tight_level = 0;
+  /// Automatic loose level: the physical span of a spring as a fraction of the rest bounding-box diagonal L,
+  /// loose level = max(2, round(level_span L / mean rest edge length)), so a spring spans the same distance
+  /// at every resolution.
+  double level_span = 0.05;
+  /// Automatic tight level = loose level + tight_level_offset (>= 1).
+  int tight_level_offset = 2;
+  /// Pinning or grasping a vertex also holds its neighbours up to this ring (0 = the vertex alone), so the
+  /// support is a small patch instead of a point where triangles degenerate.
+  int pin_ring = 1;
+  /// XPBD compliance of the spring network, m/N per unit strain, as for the stretch compliance: under a
+  /// uniform strain the springs store the energy of a membrane of this compliance, at every resolution.
+  double spring_compliance = 1e-3;
+  /// XPBD compliance of the dihedral (1/(N m) per rad^2) and isometric (1/(N m)) bending constraints.
+  double bending_compliance = 1.0;
+};
 
 struct SolverOptions {
   // --- time integration (small steps, Macklin et al. 2019) ---
@@ -48,6 +87,8 @@ struct SolverOptions {
   // --- contact ---
   /// Distance the cloth keeps from obstacle surfaces, m.
   double collision_thickness = 0.005;
+
+  BendingOptions bending;
 
   /// Empty when every option is usable, else one line per problem naming the option.
   std::string validate() const;
