@@ -35,6 +35,7 @@ add_library(sbd_cloth_core
   src/core/metrics.cpp
   src/core/obstacles.cpp
   src/core/solver_options.cpp
+  src/core/bending.cpp
   src/core/cloth_solver.cpp
 )
 target_include_directories(sbd_cloth_core PUBLIC include ${EIGEN3_INCLUDE_DIRS})
@@ -86,10 +87,11 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_mesh PRIVATE SBD_CLOTH_TEST_DATA="${PROJECT_SOURCE_DIR}/test/data")
   catkin_add_gtest(test_topology test/core/test_topology.cpp)
   target_link_libraries(test_topology sbd_cloth_core ${GTEST_MAIN_LIBRARIES})
-  foreach(core_test test_strain_triangle test_obstacles test_metrics test_solver)
+  foreach(core_test test_strain_triangle test_obstacles test_metrics test_solver test_bending)
     catkin_add_gtest(${core_test} test/core/${core_test}.cpp)
     target_link_libraries(${core_test} sbd_cloth_core ${GTEST_MAIN_LIBRARIES})
     target_compile_options(${core_test} PRIVATE ${SBD_CLOTH_WARNINGS})
+    target_compile_definitions(${core_test} PRIVATE SBD_CLOTH_TEST_DATA="${PROJECT_SOURCE_DIR}/test/data")
   endforeach()
 
   # The benchmark runs and reports both engines in its JSON format (a smoke test: timings are not checked).

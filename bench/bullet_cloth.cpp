@@ -11,7 +11,7 @@
 
 namespace sbd_cloth_bench {
 
-BulletClothRun runBulletHangingCloth(int n, int steps, double dt, int iterations) {
+BulletClothRun runBulletHangingCloth(int n, int steps, double dt, int iterations, bool one_corner) {
   btSoftBodyRigidBodyCollisionConfiguration configuration;
   btCollisionDispatcher dispatcher(&configuration);
   btDbvtBroadphase broadphase;
@@ -25,9 +25,10 @@ BulletClothRun runBulletHangingCloth(int n, int steps, double dt, int iterations
   info.m_sparsesdf.Initialize();
 
   // Corners in the order CreatePatch expects (00, 10, 01, 11); fixeds 1 + 2 pin the two top corners.
+  const int fixeds = one_corner ? 1 : 1 + 2;
   std::unique_ptr<btSoftBody> cloth(btSoftBodyHelpers::CreatePatch(info, btVector3(0, 0, 0),
                                                                    btVector3(1, 0, 0), btVector3(0, 0, -1),
-                                                                   btVector3(1, 0, -1), n, n, 1 + 2, true));
+                                                                   btVector3(1, 0, -1), n, n, fixeds, true));
   cloth->m_cfg.piterations = iterations;
   cloth->m_materials[0]->m_kLST = 1.0;  // as stiff as btSoftBody's springs go
   cloth->setTotalMass(0.1);             // 1 m^2 at 0.1 kg/m^2

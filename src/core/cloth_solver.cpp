@@ -1,3 +1,4 @@
+#include <sbd_cloth/core/bending_kernels.h>
 #include <sbd_cloth/core/cloth_solver.h>
 
 #include <algorithm>
@@ -69,7 +70,40 @@ ClothSolver::ClothSolver(const ClothMesh& mesh, const SolverOptions& options) : 
   lambda_.assign(3 * triangles_.size(), 0.0);
   good_positions_ = positions_;
   metrics_calculator_ = std::make_unique<MetricsCalculator>(*topology_, mesh.positions, triangles_);
+  ring_search_ = std::make_unique<KRingSearch>(*topology_);
   buildSolveOrder();
+  buildBending(mesh);
+}
+
+void ClothSolver::buildBending(const ClothMesh& mesh) {
+  const BendingOptions& bending = options_.bending;
+  double rest_area = 0.0;
+  for (const StrainTriangleRest& tri : triangles_) rest_area += tri.rest_area;
+  switch (bending.model) {
+    case BendingModel::kNone:
+      break;
+    case BendingModel::kCrossover:
+      springs_ = std::make_unique<SpringNetwork>(SpringNetwork::crossover(
+          mesh, *topology_, bending.spring_compliance, rest_area, bending.compression_springs));
+      break;
+    case BendingModel::kAdaptive:
+    case BendingModel::kLod:
+      bending_levels_ = chooseBendingLevels(*topology_, bending);
+      springs_ = std::make_unique<SpringNetwork>(
+          SpringNetwork::rings(*topology_, mesh.positions, bending.model, bending_levels_,
+                               bending.spring_compliance, rest_area, bending.compression_springs));
+      break;
+    case BendingModel::kDihedral:
+      dihedrals_ = makeDihedralElements(interiorEdgeStencils(mesh, *topology_), mesh.positions);
+      break;
+    case BendingModel::kIsometric:
+      isometrics_ = makeIsometricElements(interiorEdgeStencils(mesh, *topology_), mesh.positions);
+      break;
+  }
+}
+
+std::size_t ClothSolver::bendingConstraintCount() const {
+  return (springs_ ? springs_->springs().size() : 0) + dihedrals_.size() + isometrics_.size();
 }
 
 void ClothSolver::setOptions(const SolverOptions& options) {
@@ -80,10 +114,13 @@ void ClothSolver::setOptions(const SolverOptions& options) {
   if (options.areal_density != options_.areal_density || next.model != now.model ||
       next.loose_level != now.loose_level || next.tight_level != now.tight_level ||
       next.level_span != now.level_span || next.tight_level_offset != now.tight_level_offset ||
-      next.pin_ring != now.pin_ring) {
+      next.pin_ring != now.pin_ring || next.compression_springs != now.compression_springs) {
     throw std::invalid_argument(
-        "solver options: areal_density and the bending model, levels and pin ring are fixed at construction");
+        "solver options: areal_density and the bending model, levels, pin ring and spring kind are fixed at "
+        "construction");
   }
+  if (springs_ && next.spring_compliance != now.spring_compliance)
+    springs_->setCompliance(next.spring_compliance);
   options_ = options;
 }
 
@@ -134,8 +171,12 @@ void ClothSolver::substep(double h, double fraction) {
   if (options_.iterations > 1) {
     std::fill(lambda_.begin(), lambda_.end(), 0.0);
     std::fill(batch_lambda_.begin(), batch_lambda_.end(), BatchLambda{});
+    bending_lambda_.assign(std::max(bendingConstraintCount(), 3 * isometrics_.size()), 0.0);
   }
-  for (int iteration = 0; iteration < options_.iterations; ++iteration) solveStrainTriangles(h);
+  for (int iteration = 0; iteration < options_.iterations; ++iteration) {
+    solveStrainTriangles(h);
+    solveBending(h);
+  }
   if (!obstacles_.empty()) resolveContacts();
   updateVelocities(h);
 }
@@ -244,6 +285,38 @@ void ClothSolver::solveStrainTriangles(double h) {
   }
 }
 
+// The bending constraints after the strain triangles, in a fixed order (bending_kernels.h). With one
+// iteration per substep every lambda starts at zero; with more, they accumulate over the substep's
+// iterations.
+void ClothSolver::solveBending(double h) {
+  const XpbdSubstep step{1.0 / (h * h), options_.strain_damping / h};
+  const bool single_iteration = options_.iterations == 1;
+  Vec3* x = positions_.data();
+  const Vec3* previous = previous_positions_.data();
+  const double* w = inverse_masses_.data();
+  Vec3* held = held_impulse_.data();
+  double zero_lambda[3];
+  auto lambda_of = [&](std::size_t index, int count) -> double* {
+    if (!single_iteration) return &bending_lambda_[index];
+    std::fill(zero_lambda, zero_lambda + count, 0.0);
+    return zero_lambda;
+  };
+  if (springs_) {
+    const std::vector<DistanceSpring>& springs = springs_->springs();
+    for (std::size_t i = 0; i < springs.size(); ++i) {
+      solveDistanceSpring(springs[i], step, x, previous, w, lambda_of(i, 1), held);
+    }
+  }
+  for (std::size_t i = 0; i < dihedrals_.size(); ++i) {
+    solveDihedral(dihedrals_[i], options_.bending.bending_compliance, step, x, previous, w, lambda_of(i, 1),
+                  held);
+  }
+  for (std::size_t i = 0; i < isometrics_.size(); ++i) {
+    solveIsometric(isometrics_[i], options_.bending.bending_compliance, step, x, previous, w,
+                   lambda_of(3 * i, 3), held);
+  }
+}
+
 void ClothSolver::resolveContacts() {
   for (std::size_t v = 0; v < positions_.size(); ++v) {
     if (inverse_masses_[v] == 0.0) continue;
@@ -333,6 +406,7 @@ void ClothSolver::setHeld(VertexIndex v, int holder) {
   velocities_[v].setZero();
   held_impulse_[v].setZero();
   held_force_[v] = masses_[v] * options_.gravity;
+  if (springs_) springs_->setHeld(v, true);
 }
 
 void ClothSolver::release(VertexIndex v) {
@@ -340,16 +414,32 @@ void ClothSolver::release(VertexIndex v) {
   inverse_masses_[v] = 1.0 / masses_[v];
   held_impulse_[v].setZero();
   held_force_[v].setZero();
+  if (springs_) springs_->setHeld(v, false);
+}
+
+std::vector<VertexIndex> ClothSolver::patch(VertexIndex v) {
+  std::vector<VertexIndex> vertices{v};
+  if (options_.bending.pin_ring > 0) {
+    const std::vector<VertexIndex>& ring = ring_search_->ringsWithin(v, options_.bending.pin_ring);
+    vertices.insert(vertices.end(), ring.begin(), ring.end());
+  }
+  return vertices;
 }
 
 void ClothSolver::pin(VertexIndex v) {
   checkVertex(v);
-  if (holder_[v] == kPinned || holder_[v] == kIsolated) return;
+  if (holder_[v] == kIsolated || pin_patches_.count(v) != 0) return;
   if (holder_[v] >= 0) {
     throw std::invalid_argument("vertex " + std::to_string(v) + " is held by kinematic group " +
                                 std::to_string(holder_[v]) + "; remove the group before pinning it");
   }
-  setHeld(v, kPinned);
+  // The patch holds the free vertices of v's pin ring; vertices already pinned by another patch stay shared,
+  // grasped ones stay with their group.
+  std::vector<VertexIndex>& held = pin_patches_[v];
+  for (VertexIndex u : patch(v)) {
+    if (holder_[u] == kFree) setHeld(u, kPinned);
+    if (holder_[u] == kPinned) held.push_back(u);
+  }
 }
 
 void ClothSolver::unpin(VertexIndex v) {
@@ -358,7 +448,27 @@ void ClothSolver::unpin(VertexIndex v) {
     throw std::invalid_argument("vertex " + std::to_string(v) + " is held by kinematic group " +
                                 std::to_string(holder_[v]) + ", not by a pin");
   }
-  if (holder_[v] == kPinned) release(v);
+  if (holder_[v] != kPinned) return;
+  // Remove every patch containing v, then release what no remaining patch holds.
+  std::vector<VertexIndex> candidates;
+  for (auto it = pin_patches_.begin(); it != pin_patches_.end();) {
+    const std::vector<VertexIndex>& held = it->second;
+    if (std::find(held.begin(), held.end(), v) == held.end()) {
+      ++it;
+      continue;
+    }
+    candidates.insert(candidates.end(), held.begin(), held.end());
+    it = pin_patches_.erase(it);
+  }
+  std::sort(candidates.begin(), candidates.end());
+  candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+  for (VertexIndex u : candidates) {
+    bool still_held = false;
+    for (const auto& [root, held] : pin_patches_) {
+      still_held = still_held || std::find(held.begin(), held.end(), u) != held.end();
+    }
+    if (!still_held) release(u);
+  }
 }
 
 bool ClothSolver::isPinned(VertexIndex v) const {
@@ -397,16 +507,28 @@ GroupId ClothSolver::addKinematicGroup(const std::vector<VertexIndex>& vertices,
       throw std::invalid_argument("kinematic group: vertex " + std::to_string(v) + " is listed twice");
     }
   }
+  // The grasp holds a patch, as a pin does: the listed vertices first, then their free ring neighbours.
+  std::vector<VertexIndex> members = vertices;
+  std::vector<char> member(positions_.size(), 0);
+  for (VertexIndex v : vertices) member[v] = 1;
+  for (VertexIndex v : vertices) {
+    for (VertexIndex u : patch(v)) {
+      if (holder_[u] == kFree && !member[u]) {
+        member[u] = 1;
+        members.push_back(u);
+      }
+    }
+  }
   // Reuse a released slot so ids stay small over long sessions of grasp and release.
   GroupId id = 0;
   while (static_cast<std::size_t>(id) < groups_.size() && groups_[id].active) ++id;
   if (static_cast<std::size_t>(id) == groups_.size()) groups_.emplace_back();
   KinematicGroup& group = groups_[id];
   group.active = true;
-  group.vertices = vertices;
+  group.vertices = members;
   group.local_offsets.clear();
   const Isometry3 inverse = pose.inverse();
-  for (VertexIndex v : vertices) {
+  for (VertexIndex v : members) {
     group.local_offsets.push_back(inverse * positions_[v]);
     setHeld(v, id);
   }

@@ -8,9 +8,9 @@ namespace sbd_cloth {
 namespace {
 
 constexpr std::pair<BendingModel, const char*> kBendingModelNames[] = {
-    {BendingModel::kNone, "none"},           {BendingModel::kCrossover, "crossover"},
-    {BendingModel::kDihedral, "dihedral"},   {BendingModel::kIsometric, "isometric"},
-    {BendingModel::kAdaptive, "adaptive"},   {BendingModel::kLod, "lod"},
+    {BendingModel::kNone, "none"},         {BendingModel::kCrossover, "crossover"},
+    {BendingModel::kDihedral, "dihedral"}, {BendingModel::kIsometric, "isometric"},
+    {BendingModel::kAdaptive, "adaptive"}, {BendingModel::kLod, "lod"},
 };
 
 }  // namespace
@@ -47,8 +47,8 @@ std::string SolverOptions::validate() const {
   require(finite_at_least(deformation_damping, 0.0), "deformation_damping", ">= 0 1/s", deformation_damping);
   require(finite_at_least(air_drag, 0.0), "air_drag", ">= 0 1/s", air_drag);
   require(finite_at_least(collision_thickness, 0.0), "collision_thickness", ">= 0 m", collision_thickness);
-  require(bending.loose_level == 0 || bending.loose_level >= 2, "bending.loose_level", "0 (automatic) or >= 2",
-          bending.loose_level);
+  require(bending.loose_level == 0 || bending.loose_level >= 2, "bending.loose_level",
+          "0 (automatic) or >= 2", bending.loose_level);
   require(bending.tight_level >= 0, "bending.tight_level", "0 (automatic) or > the loose level",
           bending.tight_level);
   if (bending.loose_level >= 2 && bending.tight_level != 0 && bending.tight_level <= bending.loose_level) {

@@ -146,20 +146,38 @@ TEST(ClothSolver, StaticDrapeDoesNotDependOnSubstepsOrStepLength) {
   EXPECT_LT(maxDistance(drape(10, kStep / 2), reference), 0.003);
 }
 
+/// Sum of pinForce() over the pinned vertices whose rest x is below (left) or above (right) the middle.
+Vec3 patchForce(const ClothSolver& solver, bool left) {
+  Vec3 force = Vec3::Zero();
+  for (VertexIndex v : solver.pinnedVertices()) {
+    if ((solver.positions()[v].x() < 0.5) == left) force += solver.pinForce(v);
+  }
+  return force;
+}
+
 TEST(ClothSolver, HangingClothPinForceEqualsItsWeight) {
   const int n = 10;
-  ClothSolver solver(hangingGrid(n), SolverOptions());
-  hangFromTopCornersAndSettle(solver, n);
-  const Vec3 total = solver.pinForce(0) + solver.pinForce(n - 1);
-  const double weight = solver.totalMass() * kGravity;
-  EXPECT_NEAR(total.z(), -weight, 0.01 * weight);
-  EXPECT_NEAR(total.x(), 0.0, 0.01 * weight);
-  EXPECT_NEAR(total.y(), 0.0, 0.01 * weight);
-  // Symmetric drape: each corner carries half, pulled inwards.
-  EXPECT_NEAR(solver.pinForce(0).z(), solver.pinForce(n - 1).z(), 0.01 * weight);
-  EXPECT_GT(solver.pinForce(0).x(), 0.0);
-  EXPECT_LT(solver.pinForce(n - 1).x(), 0.0);
-  EXPECT_EQ(solver.pinForce(1), Vec3::Zero());
+  for (int pin_ring : {0, 1}) {
+    SolverOptions options;
+    options.bending.pin_ring = pin_ring;
+    ClothSolver solver(hangingGrid(n), options);
+    hangFromTopCornersAndSettle(solver, n);
+    const Vec3 left = patchForce(solver, true), right = patchForce(solver, false);
+    const Vec3 total = left + right;
+    const double weight = solver.totalMass() * kGravity;
+    EXPECT_NEAR(total.z(), -weight, 0.01 * weight) << "pin ring " << pin_ring;
+    EXPECT_NEAR(total.x(), 0.0, 0.01 * weight);
+    EXPECT_NEAR(total.y(), 0.0, 0.01 * weight);
+    // Symmetric drape: each corner carries half, pulled inwards. The alternating diagonals make the two
+    // corner patches differ (one corner has a diagonal neighbour), which shifts a few percent of the load.
+    EXPECT_NEAR(left.z(), right.z(), (pin_ring == 0 ? 0.01 : 0.05) * weight);
+    EXPECT_GT(left.x(), 0.0);
+    EXPECT_LT(right.x(), 0.0);
+    // The pin ring decides how many vertices carry the load: the corner alone, or the corner and its
+    // neighbours (2 at one top corner, 3 at the other, whose quad has its diagonal there).
+    EXPECT_EQ(solver.pinnedVertices().size(), pin_ring == 0 ? 2u : 7u);
+    EXPECT_EQ(solver.pinForce(n / 2), Vec3::Zero());
+  }
 }
 
 TEST(ClothSolver, KinematicGroupMovesItsVerticesExactlyAndReportsTheLoad) {
@@ -193,7 +211,9 @@ TEST(ClothSolver, KinematicGroupMovesItsVerticesExactlyAndReportsTheLoad) {
 }
 
 TEST(ClothSolver, AttachmentsRejectBadRequests) {
-  ClothSolver solver(hangingGrid(4), SolverOptions());
+  SolverOptions options;
+  options.bending.pin_ring = 0;  // vertex by vertex
+  ClothSolver solver(hangingGrid(4), options);
   EXPECT_THROW(solver.pin(16), std::out_of_range);
   EXPECT_THROW(solver.pin(-1), std::out_of_range);
   const GroupId group = solver.addKinematicGroup({0, 1}, Isometry3::Identity());
@@ -370,7 +390,7 @@ TEST(ClothSolver, NormalisedVariantsHangToo) {
   EXPECT_LT(solver.metrics().kinetic_energy, 1e-6);
   EXPECT_LT(solver.metrics().max_stretch, 1.05);
   const double weight = solver.totalMass() * kGravity;
-  EXPECT_NEAR((solver.pinForce(0) + solver.pinForce(n - 1)).z(), -weight, 0.01 * weight);
+  EXPECT_NEAR((patchForce(solver, true) + patchForce(solver, false)).z(), -weight, 0.01 * weight);
 }
 
 }  // namespace

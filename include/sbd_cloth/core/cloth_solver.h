@@ -5,6 +5,7 @@
 // deterministic: the same mesh, options and calls give bit-identical states in the same build.
 #pragma once
 
+#include <sbd_cloth/core/bending.h>
 #include <sbd_cloth/core/green_strain_batch.h>
 #include <sbd_cloth/core/metrics.h>
 #include <sbd_cloth/core/obstacles.h>
@@ -12,6 +13,7 @@
 #include <sbd_cloth/core/strain_triangle.h>
 #include <sbd_cloth/core/topology.h>
 
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -37,17 +39,21 @@ class ClothSolver {
   /// Replaces the options between steps, e.g. from dynamic_reconfigure: compliances, damping, substeps,
   /// iterations, gravity and contact thickness take effect at the next step without moving the cloth.
   /// \throw std::invalid_argument if the options fail validate(), or change what was built at construction
-  /// (areal density, the bending model, its levels, level_span, tight_level_offset or pin_ring); the old
-  /// options then stay.
+  /// (areal density, the bending model, its levels, level_span, tight_level_offset, pin_ring or
+  /// compression_springs); the old options then stay. Spring and bending compliances may change.
   void setOptions(const SolverOptions& options);
 
   // --- attachments -----------------------------------------------------------------------------------------
-  /// Holds vertex v where it is now (inverse mass 0). Pinning a pinned vertex does nothing.
+  /// Holds vertex v where it is now (inverse mass 0), together with its free neighbours up to ring
+  /// options().bending.pin_ring: the pin's patch. Pinned and held vertices also get the tight-level bending
+  /// springs. Pinning v again does nothing.
   /// \throw std::out_of_range for an unknown vertex, std::invalid_argument if v belongs to a kinematic group.
   void pin(VertexIndex v);
-  /// Releases a pinned vertex (it keeps its current velocity, zero). Unpinning a free vertex does nothing.
+  /// Frees v: removes every pin whose patch contains v (the whole patch, except vertices another pin's patch
+  /// still covers). Unpinning a free vertex does nothing.
   /// \throw std::out_of_range for an unknown vertex, std::invalid_argument if v belongs to a kinematic group.
   void unpin(VertexIndex v);
+  /// True for every vertex of a pin's patch.
   bool isPinned(VertexIndex v) const;
   /// Every pinned vertex, ascending.
   std::vector<VertexIndex> pinnedVertices() const;
@@ -57,7 +63,8 @@ class ClothSolver {
   Vec3 pinForce(VertexIndex v) const;
 
   /// Makes `vertices` follow a rigid transform, starting at `pose` (any frame the caller tracks, e.g. the
-  /// gripper's): each vertex keeps its offset pose^-1 * x. Returns the new group's id.
+  /// gripper's): each vertex keeps its offset pose^-1 * x. As for pins, the free neighbours of the vertices
+  /// up to ring options().bending.pin_ring join the group (see groupVertices()). Returns the new group's id.
   /// \throw std::out_of_range for an unknown vertex, std::invalid_argument for an empty list, a non-finite
   /// pose, or a vertex that is pinned or already in a group.
   GroupId addKinematicGroup(const std::vector<VertexIndex>& vertices, const Isometry3& pose);
@@ -90,8 +97,14 @@ class ClothSolver {
   const SolverOptions& options() const { return options_; }
   const MeshTopology& topology() const { return *topology_; }
   const std::vector<StrainTriangleRest>& strainTriangles() const { return triangles_; }
-  /// Number of scalar constraints solved per iteration (3 per triangle).
+  /// Number of scalar strain constraints solved per iteration (3 per triangle).
   std::size_t constraintCount() const { return 3 * triangles_.size(); }
+  /// Bending constraints solved per iteration: springs, dihedral or isometric elements (0 for kNone).
+  std::size_t bendingConstraintCount() const;
+  /// The spring network of the crossover, adaptive and lod models; null for the others.
+  const SpringNetwork* springNetwork() const { return springs_.get(); }
+  /// Ring levels in use (adaptive and lod; zero otherwise).
+  const BendingLevels& bendingLevels() const { return bending_levels_; }
   /// Simulated time since construction, s.
   double time() const { return time_; }
 
@@ -116,6 +129,10 @@ class ClothSolver {
   void substep(double h, double fraction);
   void predictPositions(double h, double fraction);
   void solveStrainTriangles(double h);
+  void buildBending(const ClothMesh& mesh);
+  void solveBending(double h);
+  /// v and its neighbours up to the pin ring.
+  std::vector<VertexIndex> patch(VertexIndex v);
   void buildSolveOrder();
   void resolveContacts();
   void updateVelocities(double h);
@@ -142,6 +159,14 @@ class ClothSolver {
   std::vector<BatchLambda> batch_lambda_;  // per batch, reset every substep (Green strain)
   std::vector<KinematicGroup> groups_;
   std::vector<Obstacle> obstacles_;
+
+  BendingLevels bending_levels_;
+  std::unique_ptr<SpringNetwork> springs_;
+  std::vector<DihedralElement> dihedrals_;
+  std::vector<IsometricElement> isometrics_;
+  std::vector<double> bending_lambda_;  // per bending constraint (3 per isometric element), iterations > 1
+  std::unique_ptr<KRingSearch> ring_search_;
+  std::map<VertexIndex, std::vector<VertexIndex>> pin_patches_;  // pinned vertex -> the vertices it holds
 
   // Positions of the last finite state, restored (at rest) when a step produces a non-finite value.
   std::vector<Vec3> good_positions_;

@@ -10,12 +10,12 @@ namespace sbd_cloth {
 
 /// How the cloth resists bending and how load spreads away from pins (ALGORITHM.md section 3 and 5).
 enum class BendingModel {
-  kNone,        ///< SBD triangles only.
-  kCrossover,   ///< a distance spring across every interior edge, between the two opposite vertices
-  kDihedral,    ///< a dihedral-angle constraint per interior edge (Mueller et al. 2007)
-  kIsometric,   ///< isometric bending, constant-Q quadratic energy per interior edge (Bergou et al. 2006)
-  kAdaptive,    ///< springs to every vertex at ring 2..k: k = loose level (free) or tight level (held)
-  kLod,         ///< as kAdaptive, but only to the vertices exactly at ring k (the paper's LOD connection)
+  kNone,       ///< SBD triangles only.
+  kCrossover,  ///< a distance spring across every interior edge, between the two opposite vertices
+  kDihedral,   ///< a dihedral-angle constraint per interior edge (Mueller et al. 2007)
+  kIsometric,  ///< isometric bending, constant-Q quadratic energy per interior edge (Bergou et al. 2006)
+  kAdaptive,   ///< springs to every vertex at ring 2..k: k = loose level (free) or tight level (held)
+  kLod,        ///< as kAdaptive, but only to the vertices exactly at ring k (the paper's LOD connection)
 };
 
 /// "none", "crossover", "dihedral", "isometric", "adaptive", "lod".
@@ -33,7 +33,7 @@ struct BendingOptions {
   /// Automatic loose level: the physical span of a spring as a fraction of the rest bounding-box diagonal L,
   /// loose level = max(2, round(level_span L / mean rest edge length)), so a spring spans the same distance
   /// at every resolution.
-  double level_span = 0.05;
+  double level_span = 0.02;
   /// Automatic tight level = loose level + tight_level_offset (>= 1).
   int tight_level_offset = 2;
   /// Pinning or grasping a vertex also holds its neighbours up to this ring (0 = the vertex alone), so the
@@ -42,8 +42,14 @@ struct BendingOptions {
   /// XPBD compliance of the spring network, m/N per unit strain, as for the stretch compliance: under a
   /// uniform strain the springs store the energy of a membrane of this compliance, at every resolution.
   double spring_compliance = 1e-3;
-  /// XPBD compliance of the dihedral (1/(N m) per rad^2) and isometric (1/(N m)) bending constraints.
-  double bending_compliance = 1.0;
+  /// The crossover springs and the loose k-ring springs also resist compression (bilateral distance
+  /// constraints), which adds bending stiffness. Off by default: measured on a 100 x 100 cloth hanging from a
+  /// corner, bilateral loose springs fight the strain triangles next to the pin (max edge stretch 2.0
+  /// instead of 1.6). Tight springs are always tension-only.
+  bool compression_springs = false;
+  /// Inverse bending modulus 1 / k_b, 1/(N m), of the dihedral and isometric models (cotton: k_b about
+  /// 1e-5..1e-4 N m).
+  double bending_compliance = 1e4;
 };
 
 struct SolverOptions {
