@@ -16,7 +16,8 @@ find_package(catkin REQUIRED COMPONENTS
 find_package(Eigen3 REQUIRED)
 find_package(tinyobjloader CONFIG REQUIRED)
 # Bullet only for sbd_cloth_bench's side-by-side run (single precision, as Debian's default config gives it).
-find_package(Bullet CONFIG REQUIRED)
+# Optional: without libbullet-dev the bench still builds and says that its peer is unavailable.
+find_package(Bullet CONFIG QUIET)
 
 # --- messages and services (ROS adapter only): none yet. The node publishes only visualization_msgs so far;
 # msg/ and srv/ arrive with its state message and pin/grasp services (add_message_files / generate_messages here).
@@ -43,12 +44,24 @@ target_link_libraries(sbd_cloth_core PRIVATE tinyobjloader::tinyobjloader)
 target_compile_options(sbd_cloth_core PRIVATE ${SBD_CLOTH_WARNINGS})
 
 # Benchmark of the core solver against Bullet's btSoftBody (timings live here, never in tests).
-add_executable(sbd_cloth_bench bench/sbd_cloth_bench.cpp bench/bullet_cloth.cpp)
-target_include_directories(sbd_cloth_bench SYSTEM PRIVATE ${BULLET_ROOT_DIR}/${BULLET_INCLUDE_DIR})
-target_compile_definitions(sbd_cloth_bench PRIVATE ${BULLET_DEFINITIONS})
-# Only the soft-body stack: BULLET_LIBRARIES also names BulletInverseDynamics, which libbullet-dev does not ship.
-target_link_libraries(sbd_cloth_bench sbd_cloth_core BulletSoftBody BulletDynamics BulletCollision LinearMath)
+add_executable(sbd_cloth_bench bench/sbd_cloth_bench.cpp)
+target_link_libraries(sbd_cloth_bench sbd_cloth_core)
 target_compile_options(sbd_cloth_bench PRIVATE ${SBD_CLOTH_WARNINGS})
+if(BULLET_FOUND)
+  target_sources(sbd_cloth_bench PRIVATE bench/bullet_cloth.cpp)
+  target_include_directories(sbd_cloth_bench SYSTEM PRIVATE ${BULLET_ROOT_DIR}/${BULLET_INCLUDE_DIR})
+  target_compile_definitions(sbd_cloth_bench PRIVATE SBD_CLOTH_HAVE_BULLET ${BULLET_DEFINITIONS})
+  # Only the soft-body stack: BULLET_LIBRARIES also names BulletInverseDynamics, which libbullet-dev does not ship.
+  target_link_libraries(sbd_cloth_bench BulletSoftBody BulletDynamics BulletCollision LinearMath)
+else()
+  message(STATUS "sbd_cloth: Bullet not found, sbd_cloth_bench is built without its --peer bullet")
+endif()
+
+# The paper's figures as numbers (docs/results.md): ROS-free, like the bench.
+add_executable(sbd_cloth_experiment bench/sbd_cloth_experiment.cpp)
+target_link_libraries(sbd_cloth_experiment sbd_cloth_core)
+target_compile_options(sbd_cloth_experiment PRIVATE ${SBD_CLOTH_WARNINGS})
+target_compile_definitions(sbd_cloth_experiment PRIVATE SBD_CLOTH_MESH_DIR="${PROJECT_SOURCE_DIR}/test/data")
 
 # --- ROS adapter: parameters, message conversion, the node class ---------------------------------------------------
 add_library(sbd_cloth_ros
@@ -72,7 +85,7 @@ install(TARGETS sbd_cloth_ros sbd_cloth_node
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # --- install -------------------------------------------------------------------------------------------------------
-install(TARGETS sbd_cloth_core sbd_cloth_bench
+install(TARGETS sbd_cloth_core sbd_cloth_bench sbd_cloth_experiment
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -96,9 +109,13 @@ if(CATKIN_ENABLE_TESTING)
 
   # The benchmark runs and reports both engines in its JSON format (a smoke test: timings are not checked).
   add_test(NAME sbd_cloth_bench_smoke
-           COMMAND sbd_cloth_bench --n 8 --seconds 0.1 --engine sbd,bullet --json)
+           COMMAND sbd_cloth_bench --n 8 --seconds 0.1 --peer bullet --json)
   set_tests_properties(sbd_cloth_bench_smoke PROPERTIES PASS_REGULAR_EXPRESSION
-    "\"engine\": \"sbd\", \"n\": 8, \"vertices\": 64, \"triangles\": 98, \"constraints\": 294.*\"engine\": \"bullet\", \"n\": 8, \"vertices\": 64, \"triangles\": 98")
+    "\"engine\": \"sbd_cloth\", \"n\": 8, \"vertices\": 64, \"triangles\": 98, \"constraints\": 294.*\"engine\": \"bullet\", \"n\": 8, \"vertices\": 64, \"triangles\": 98.*\"engine\": \"ratio\", \"n\": 8")
+  # Every experiment runs on tiny meshes and prints well-formed JSON lines with the documented fields.
+  add_test(NAME sbd_cloth_experiment_smoke
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/check_experiment_output.py
+                   $<TARGET_FILE:sbd_cloth_experiment>)
 
   # rostests: each .test starts its own master; the marker scenarios share launch/cloth.launch and the
   # test_markers fixture, which reads its expectations from private parameters set in the .test file.

@@ -11,7 +11,8 @@
 
 namespace sbd_cloth_bench {
 
-BulletClothRun runBulletHangingCloth(int n, int steps, double dt, int iterations, bool one_corner) {
+BulletClothRun runBulletHangingCloth(int n, int steps, double dt, int iterations, bool one_corner,
+                                     int bending_distance) {
   btSoftBodyRigidBodyCollisionConfiguration configuration;
   btCollisionDispatcher dispatcher(&configuration);
   btDbvtBroadphase broadphase;
@@ -31,6 +32,7 @@ BulletClothRun runBulletHangingCloth(int n, int steps, double dt, int iterations
                                                                    btVector3(1, 0, -1), n, n, fixeds, true));
   cloth->m_cfg.piterations = iterations;
   cloth->m_materials[0]->m_kLST = 1.0;  // as stiff as btSoftBody's springs go
+  if (bending_distance >= 2) cloth->generateBendingConstraints(bending_distance, cloth->m_materials[0]);
   cloth->setTotalMass(0.1);             // 1 m^2 at 0.1 kg/m^2
   world.addSoftBody(cloth.get());
 

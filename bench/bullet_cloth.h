@@ -21,7 +21,9 @@ struct BulletClothRun {
 /// A 1 m x 1 m btSoftBody patch of n x n nodes with one diagonal per quad (CreatePatch), 0.1 kg/m^2, hanging
 /// in the xz plane from its two top corners (or only the first with one_corner), stepped `steps` times by
 /// `dt` (one internal step each) with `iterations` position iterations: btSoftBody's linear springs at full
-/// stiffness, no bending. Bullet's default single-precision build, as Debian ships it.
-BulletClothRun runBulletHangingCloth(int n, int steps, double dt, int iterations, bool one_corner);
+/// stiffness, plus generateBendingConstraints(bending_distance) links to the nodes that many links away
+/// (0 = none). Bullet's default single-precision build, as Debian ships it.
+BulletClothRun runBulletHangingCloth(int n, int steps, double dt, int iterations, bool one_corner,
+                                     int bending_distance);
 
 }  // namespace sbd_cloth_bench

@@ -1,12 +1,14 @@
 // sbd_cloth_bench: times the ROS-free solver on N x N vertex grids of 1 m x 1 m hanging from their two top
-// corners, for a fixed simulated time at a fixed step, and reports the median wall time per step together
-// with the state's quality (max edge stretch, degenerate triangles) at the end. With --engine bullet it runs
-// the same cloth in Bullet's btSoftBody in the same process, judged by the same metrics.
+// corners (or one, --hang corner), for a fixed simulated time at a fixed step, and reports the median wall time
+// per step together with the state's quality (max edge stretch, degenerate triangles) at the end. With
+// --peer bullet it also runs the same cloth in Bullet's btSoftBody in the same process, interleaved with the
+// sbd_cloth runs, at the same vertex count and iteration budget, judged by the same metrics code.
 //
-//   sbd_cloth_bench [--n 32,64,100,128] [--engine sbd,bullet] [--substeps 10] [--iterations 1]
-//                   [--seconds 2] [--rate 60] [--bullet-iterations 10] [--normalized] [--json]
-//                   [--hang corners|corner] [--bending none|crossover|dihedral|isometric|adaptive|lod]
-//                   [--loose-level 0] [--tight-level 0] [--pin-ring 1] [--spring-compliance 1e-3]
+//   sbd_cloth_bench [--n 32,64,100,128] [--peer bullet] [--repeat 1] [--substeps 10] [--iterations 1]
+//                   [--seconds 2] [--rate 60] [--bullet-iterations 0] [--bullet-bending 2] [--normalized]
+//                   [--json] [--hang corners|corner]
+//                   [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0]
+//                   [--tight-level 0] [--pin-ring 1] [--spring-compliance 1e-3] [--bending-compliance 1e4]
 #include <sbd_cloth/core/cloth_solver.h>
 
 #include <algorithm>
@@ -17,14 +19,18 @@
 #include <string>
 #include <vector>
 
+#ifdef SBD_CLOTH_HAVE_BULLET
 #include "bullet_cloth.h"
+#endif
 
 namespace {
 
 struct BenchOptions {
   std::vector<int> sizes = {32, 64, 100, 128};
-  std::vector<std::string> engines = {"sbd"};
-  int bullet_iterations = 10;
+  bool peer_bullet = false;
+  int repeat = 1;
+  int bullet_iterations = 0;  // 0 = the same budget as sbd_cloth: substeps x iterations
+  int bullet_bending = 2;
   int substeps = 10;
   int iterations = 1;
   double seconds = 2.0;
@@ -51,8 +57,9 @@ struct BenchResult {
 [[noreturn]] void usage(const std::string& problem) {
   std::fprintf(
       stderr,
-      "sbd_cloth_bench: %s\nusage: sbd_cloth_bench [--n 32,64,100,128] [--substeps 10] [--iterations 1]"
-      " [--seconds 2] [--rate 60] [--normalized] [--json] [--hang corners|corner]"
+      "sbd_cloth_bench: %s\nusage: sbd_cloth_bench [--n 32,64,100,128] [--peer bullet] [--repeat 1]"
+      " [--substeps 10] [--iterations 1] [--seconds 2] [--rate 60] [--bullet-iterations 0] [--bullet-bending 2]"
+      " [--normalized] [--json] [--hang corners|corner]"
       " [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0] [--tight-level 0]"
       " [--pin-ring 1] [--spring-compliance 1e-3] [--bending-compliance 1e4]\n",
       problem.c_str());
@@ -92,16 +99,16 @@ BenchOptions parseArguments(int argc, char** argv) {
         if (n < 2 || n != static_cast<int>(n)) usage("--n needs integers >= 2, got '" + item + "'");
         options.sizes.push_back(static_cast<int>(n));
       }
-    } else if (flag == "--engine") {
-      options.engines.clear();
-      std::stringstream list(value());
-      std::string item;
-      while (std::getline(list, item, ',')) {
-        if (item != "sbd" && item != "bullet") usage("--engine takes sbd and/or bullet, got '" + item + "'");
-        options.engines.push_back(item);
-      }
+    } else if (flag == "--peer") {
+      const std::string peer = value();
+      if (peer != "bullet") usage("--peer takes bullet, got '" + peer + "'");
+      options.peer_bullet = true;
+    } else if (flag == "--repeat") {
+      options.repeat = static_cast<int>(parseNumber(flag, value()));
+    } else if (flag == "--bullet-bending") {
+      options.bullet_bending = parseLevel(flag, value());
     } else if (flag == "--bullet-iterations") {
-      options.bullet_iterations = static_cast<int>(parseNumber(flag, value()));
+      options.bullet_iterations = parseLevel(flag, value());
     } else if (flag == "--substeps") {
       options.substeps = static_cast<int>(parseNumber(flag, value()));
     } else if (flag == "--iterations") {
@@ -173,7 +180,7 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench) {
   for (int s = 0; s < stepCount(bench); ++s) times.push_back(1e3 * solver.step(1.0 / bench.rate).step_time);
 
   BenchResult result;
-  result.engine = "sbd";
+  result.engine = "sbd_cloth";
   result.n = n;
   result.substeps = bench.substeps;
   result.iterations = bench.iterations;
@@ -188,9 +195,14 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench) {
   return result;
 }
 
+int bulletIterations(const BenchOptions& bench) {
+  return bench.bullet_iterations > 0 ? bench.bullet_iterations : bench.substeps * bench.iterations;
+}
+
+#ifdef SBD_CLOTH_HAVE_BULLET
 BenchResult runBulletHangingCloth(int n, const BenchOptions& bench) {
   const sbd_cloth_bench::BulletClothRun run = sbd_cloth_bench::runBulletHangingCloth(
-      n, stepCount(bench), 1.0 / bench.rate, bench.bullet_iterations, bench.one_corner);
+      n, stepCount(bench), 1.0 / bench.rate, bulletIterations(bench), bench.one_corner, bench.bullet_bending);
   // Bullet's state judged by sbd_cloth's metrics, on Bullet's own mesh.
   const sbd_cloth::ClothMesh mesh = sbd_cloth::makeInlineMesh(run.rest_vertices, run.triangles);
   const sbd_cloth::MeshTopology topology(mesh);
@@ -201,7 +213,7 @@ BenchResult runBulletHangingCloth(int n, const BenchOptions& bench) {
   result.engine = "bullet";
   result.n = n;
   result.substeps = 1;
-  result.iterations = bench.bullet_iterations;
+  result.iterations = bulletIterations(bench);
   result.vertices = mesh.vertexCount();
   result.triangles = mesh.triangleCount();
   result.constraints = run.links;
@@ -209,48 +221,92 @@ BenchResult runBulletHangingCloth(int n, const BenchOptions& bench) {
   metrics.compute(run.positions, run.velocities, run.masses, &result.final_metrics);
   return result;
 }
+#endif
+
+/// The median of each number over repeated runs (the state metrics of the middle run by time).
+BenchResult medianOf(std::vector<BenchResult> runs) {
+  std::sort(runs.begin(), runs.end(),
+            [](const BenchResult& a, const BenchResult& b) { return a.median_ms < b.median_ms; });
+  return runs[runs.size() / 2];
+}
+
+void printResult(const BenchOptions& bench, const BenchResult& r) {
+  if (bench.json) {
+    const bool sbd = r.engine == "sbd_cloth";
+    std::printf(
+        "{\"engine\": \"%s\", \"n\": %d, \"vertices\": %zu, \"triangles\": %zu, \"constraints\": %zu, "
+        "\"substeps\": %d, \"iterations\": %d, \"steps\": %d, \"repeat\": %d, \"ms_per_step\": %.4f, "
+        "\"ms_per_step_min\": %.4f, \"max_stretch\": %.5f, \"mean_stretch\": %.5f, "
+        "\"max_green_strain\": %.5f, \"degenerate\": %d, \"edges_over_10pct\": %d, \"min_area_ratio\": %.5f, "
+        "\"kinetic_energy\": %.6g, \"recoveries\": %d, \"normalized\": %s, \"hang\": \"%s\", \"bending\": "
+        "\"%s\", \"bending_constraints\": %zu, \"loose_level\": %d, \"tight_level\": %d, \"build_ms\": %.3f}\n",
+        r.engine.c_str(), r.n, r.vertices, r.triangles, r.constraints, r.substeps, r.iterations, r.steps,
+        bench.repeat, r.median_ms, r.min_ms, r.final_metrics.max_stretch, r.final_metrics.mean_stretch,
+        r.final_metrics.max_green_strain, r.final_metrics.degenerate_triangles, r.final_metrics.edges_over_10pct,
+        r.final_metrics.min_area_ratio, r.final_metrics.kinetic_energy, r.final_metrics.recoveries,
+        sbd && bench.normalized ? "true" : "false", bench.one_corner ? "corner" : "corners",
+        sbd ? sbd_cloth::bendingModelName(bench.bending.model)
+            : (bench.bullet_bending >= 2 ? "bullet_ring_links" : "none"),
+        r.bending_constraints, r.levels.loose, r.levels.tight, r.build_ms);
+  } else {
+    const std::string levels = std::to_string(r.levels.loose) + "/" + std::to_string(r.levels.tight);
+    std::printf("%-9s %6d %9zu %10zu %12zu %9zu %7s %14.3f %11.3f %12.4f %11d\n", r.engine.c_str(), r.n,
+                r.vertices, r.triangles, r.constraints, r.bending_constraints, levels.c_str(), r.median_ms,
+                r.min_ms, r.final_metrics.max_stretch, r.final_metrics.degenerate_triangles);
+  }
+  std::fflush(stdout);
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
   const BenchOptions bench = parseArguments(argc, argv);
+#ifndef SBD_CLOTH_HAVE_BULLET
+  if (bench.peer_bullet) {
+    std::fprintf(stderr,
+                 "sbd_cloth_bench: the bullet peer is unavailable: this build found no Bullet (install "
+                 "libbullet-dev and rebuild)\n");
+    return 2;
+  }
+#endif
   if (!bench.json) {
     std::printf(
-        "sbd_cloth_bench: 1 m x 1 m grid hanging from %s, %.2f s at %.0f Hz; sbd: %d substeps x %d "
-        "iterations, %s strain, bending %s; bullet: 1 step x %d iterations\n",
-        bench.one_corner ? "one corner" : "two corners", bench.seconds, bench.rate, bench.substeps,
-        bench.iterations, bench.normalized ? "normalised" : "Green",
-        sbd_cloth::bendingModelName(bench.bending.model), bench.bullet_iterations);
-    std::printf("%-7s %6s %9s %10s %12s %9s %7s %14s %11s %12s %11s\n", "engine", "n", "vertices",
-                "triangles", "constraints", "bending", "levels", "ms/step (med)", "ms (min)", "max stretch",
-                "degenerate");
+        "sbd_cloth_bench: 1 m x 1 m grid hanging from %s, %.2f s at %.0f Hz, medians of %d interleaved runs; "
+        "sbd_cloth: %d substeps x %d iterations, %s strain, bending %s",
+        bench.one_corner ? "one corner" : "two corners", bench.seconds, bench.rate, bench.repeat, bench.substeps,
+        bench.iterations, bench.normalized ? "normalised" : "Green", sbd_cloth::bendingModelName(bench.bending.model));
+    if (bench.peer_bullet) {
+      std::printf("; bullet: 1 step x %d iterations, bending links at distance %d", bulletIterations(bench),
+                  bench.bullet_bending);
+    }
+    std::printf("\n%-9s %6s %9s %10s %12s %9s %7s %14s %11s %12s %11s\n", "engine", "n", "vertices", "triangles",
+                "constraints", "bending", "levels", "ms/step (med)", "ms (min)", "max stretch", "degenerate");
   }
   for (int n : bench.sizes) {
-    for (const std::string& engine : bench.engines) {
-      const BenchResult r = engine == "sbd" ? runSbdHangingCloth(n, bench) : runBulletHangingCloth(n, bench);
-      if (bench.json) {
-        std::printf(
-            "{\"engine\": \"%s\", \"n\": %d, \"vertices\": %zu, \"triangles\": %zu, \"constraints\": %zu, "
-            "\"substeps\": %d, \"iterations\": %d, \"steps\": %d, \"ms_per_step\": %.4f, "
-            "\"ms_per_step_min\": %.4f, \"max_stretch\": %.5f, \"mean_stretch\": %.5f, "
-            "\"max_green_strain\": %.5f, \"degenerate\": %d, \"kinetic_energy\": %.6g, \"recoveries\": %d, "
-            "\"normalized\": %s, \"hang\": \"%s\", \"bending\": \"%s\", \"bending_constraints\": %zu, "
-            "\"loose_level\": %d, \"tight_level\": %d, \"build_ms\": %.3f}\n",
-            r.engine.c_str(), r.n, r.vertices, r.triangles, r.constraints, r.substeps, r.iterations, r.steps,
-            r.median_ms, r.min_ms, r.final_metrics.max_stretch, r.final_metrics.mean_stretch,
-            r.final_metrics.max_green_strain, r.final_metrics.degenerate_triangles,
-            r.final_metrics.kinetic_energy, r.final_metrics.recoveries,
-            engine == "sbd" && bench.normalized ? "true" : "false", bench.one_corner ? "corner" : "corners",
-            engine == "sbd" ? sbd_cloth::bendingModelName(bench.bending.model) : "bullet_links",
-            r.bending_constraints, r.levels.loose, r.levels.tight, r.build_ms);
-      } else {
-        const std::string levels = std::to_string(r.levels.loose) + "/" + std::to_string(r.levels.tight);
-        std::printf("%-7s %6d %9zu %10zu %12zu %9zu %7s %14.3f %11.3f %12.4f %11d\n", r.engine.c_str(), r.n,
-                    r.vertices, r.triangles, r.constraints, r.bending_constraints, levels.c_str(),
-                    r.median_ms, r.min_ms, r.final_metrics.max_stretch, r.final_metrics.degenerate_triangles);
-      }
-      std::fflush(stdout);
+    std::vector<BenchResult> sbd_runs, bullet_runs;
+    // Interleaved, so that the shared machine's load drifts over both engines alike.
+    for (int r = 0; r < bench.repeat; ++r) {
+      sbd_runs.push_back(runSbdHangingCloth(n, bench));
+#ifdef SBD_CLOTH_HAVE_BULLET
+      if (bench.peer_bullet) bullet_runs.push_back(runBulletHangingCloth(n, bench));
+#endif
     }
+    const BenchResult sbd = medianOf(sbd_runs);
+    printResult(bench, sbd);
+    if (bullet_runs.empty()) continue;
+    const BenchResult bullet = medianOf(bullet_runs);
+    printResult(bench, bullet);
+    const double speedup = bullet.median_ms / sbd.median_ms;
+    const double stretch_ratio = bullet.final_metrics.max_stretch / sbd.final_metrics.max_stretch;
+    if (bench.json) {
+      std::printf("{\"engine\": \"ratio\", \"n\": %d, \"bullet_ms_over_sbd_cloth_ms\": %.4f, "
+                  "\"bullet_stretch_over_sbd_cloth_stretch\": %.4f}\n",
+                  n, speedup, stretch_ratio);
+    } else {
+      std::printf("%-9s %6d   sbd_cloth is %.2fx faster per step; bullet's max stretch is %.2fx sbd_cloth's\n",
+                  "ratio", n, speedup, stretch_ratio);
+    }
+    std::fflush(stdout);
   }
   return 0;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace sbd_cloth {
 
@@ -22,15 +23,19 @@ void MetricsCalculator::compute(const std::vector<Vec3>& positions, const std::v
   const std::vector<Edge>& edges = topology_.edges();
   double max_stretch = 0.0;
   double stretch_sum = 0.0;
+  int over_10pct = 0;
   for (std::size_t e = 0; e < edges.size(); ++e) {
     const double stretch = (positions[edges[e].a] - positions[edges[e].b]).norm() * inverse_rest_lengths_[e];
     max_stretch = std::max(max_stretch, stretch);
     stretch_sum += stretch;
+    over_10pct += stretch > 1.1 ? 1 : 0;
   }
+  metrics->edges_over_10pct = over_10pct;
   metrics->max_stretch = max_stretch;
   metrics->mean_stretch = edges.empty() ? 1.0 : stretch_sum / static_cast<double>(edges.size());
 
   double max_strain = 0.0;
+  double min_area_ratio = triangles_.empty() ? 1.0 : std::numeric_limits<double>::infinity();
   std::vector<char>& degenerate = degenerate_;
   for (std::size_t t = 0; t < triangles_.size(); ++t) {
     const StrainTriangleRest& tri = triangles_[t];
@@ -47,9 +52,12 @@ void MetricsCalculator::compute(const std::vector<Vec3>& positions, const std::v
     const double radius = std::sqrt(0.25 * (e11 - e22) * (e11 - e22) + e12 * e12);
     max_strain = std::max(max_strain, std::abs(mean) + radius);
     normals_[t] = (x1 - x0).cross(x2 - x0);
-    degenerate[t] = 0.5 * normals_[t].norm() < kDegenerateAreaRatio * tri.rest_area ? 1 : 0;
+    const double area = 0.5 * normals_[t].norm();
+    min_area_ratio = std::min(min_area_ratio, area * tri.inverse_rest_area);
+    degenerate[t] = area < kDegenerateAreaRatio * tri.rest_area ? 1 : 0;
   }
   metrics->max_green_strain = max_strain;
+  metrics->min_area_ratio = min_area_ratio;
 
   // A triangle that points against every neighbour has flipped over (the failure SBD shows near pins).
   int degenerate_count = 0;

@@ -36,6 +36,8 @@ TEST_F(GridMetrics, UniformStretchAndKineticEnergy) {
   EXPECT_NEAR(metrics.mean_stretch, 1.2, 1e-12);
   EXPECT_NEAR(metrics.max_green_strain, 0.5 * (1.2 * 1.2 - 1.0), 1e-12);
   EXPECT_EQ(metrics.degenerate_triangles, 0);
+  EXPECT_EQ(metrics.edges_over_10pct, static_cast<int>(topology_.edges().size()));
+  EXPECT_NEAR(metrics.min_area_ratio, 1.44, 1e-12);
   EXPECT_NEAR(metrics.kinetic_energy, 0.5 * 0.01 * 4.0 * stretched.size(), 1e-12);
 }
 
@@ -45,8 +47,14 @@ TEST_F(GridMetrics, CollapsedAndFlippedTrianglesAreDegenerate) {
   // Corner vertex 0 moved onto vertex 1: the corner triangle (0, 1, 6) collapses to a segment.
   std::vector<Vec3> collapsed = mesh_.positions;
   collapsed[0] = collapsed[1];
-  EXPECT_EQ(compute(collapsed, velocities, masses).degenerate_triangles, 1);
+  const StepMetrics metrics = compute(collapsed, velocities, masses);
+  EXPECT_EQ(metrics.degenerate_triangles, 1);
+  EXPECT_NEAR(metrics.min_area_ratio, 0.0, 1e-12);
+  // Edge (0, 1) shrinks to nothing, the diagonal (0, 6) to an axis length (x 0.71), and (0, 5) becomes a
+  // diagonal (x 1.41): the only edge over 10 %.
+  EXPECT_EQ(metrics.edges_over_10pct, 1);
   EXPECT_EQ(compute(mesh_.positions, velocities, masses).degenerate_triangles, 0);
+  EXPECT_EQ(compute(mesh_.positions, velocities, masses).min_area_ratio, 1.0);
 }
 
 TEST(Metrics, TriangleFlippedAgainstAllItsNeighboursIsDegenerate) {

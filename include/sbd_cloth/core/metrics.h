@@ -11,6 +11,8 @@ namespace sbd_cloth {
 struct StepMetrics {
   double max_stretch = 1.0;       ///< max over edges of current length / rest length
   double mean_stretch = 1.0;      ///< mean over edges of current length / rest length
+  int edges_over_10pct = 0;       ///< edges longer than 1.1 times their rest length
+  double min_area_ratio = 1.0;    ///< min over triangles of current area / rest area
   double max_green_strain = 0.0;  ///< max over triangles of the largest |eigenvalue| of E = (F^T F - I) / 2
   int degenerate_triangles = 0;   ///< triangles with area < 10% of rest, or flipped against all neighbours
   double kinetic_energy = 0.0;    ///< J

@@ -1,0 +1,454 @@
+// sbd_cloth_experiment: the paper's figures (Kim 2023; ../shared/ALGORITHM.md section 4) as numbers. Runs named
+// experiments on 1 m x 1 m grids at several resolutions and on the repository's non-grid meshes, for each bending
+// model, and prints markdown tables, or with --json one JSON object per line. With --out DIR it also writes every
+// final shape as an OBJ file plus a .stretch file (max edge stretch per triangle) for scripts/plot_results.py.
+//
+//   sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,material,meshes] [--n 25,50,100]
+//                        [--models none,crossover,dihedral,isometric,adaptive,lod] [--seconds 3] [--rate 60]
+//                        [--savings-level 4] [--mesh-dir DIR] [--out DIR] [--json] [--compression-springs]
+#include <sbd_cloth/core/cloth_solver.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#ifndef SBD_CLOTH_MESH_DIR
+#define SBD_CLOTH_MESH_DIR "test/data"
+#endif
+
+namespace {
+
+using sbd_cloth::BendingModel;
+using sbd_cloth::ClothMesh;
+using sbd_cloth::SolverOptions;
+using sbd_cloth::Vec3;
+using sbd_cloth::VertexIndex;
+
+const char* const kAllExperiments[] = {"hang_corner", "drape", "lod_savings", "material", "meshes"};
+const BendingModel kAllModels[] = {BendingModel::kNone,      BendingModel::kCrossover, BendingModel::kDihedral,
+                                   BendingModel::kIsometric, BendingModel::kAdaptive,  BendingModel::kLod};
+
+struct Options {
+  std::vector<std::string> experiments{std::begin(kAllExperiments), std::end(kAllExperiments)};
+  std::vector<int> sizes = {25, 50, 100};
+  std::vector<BendingModel> models{std::begin(kAllModels), std::end(kAllModels)};
+  double seconds = 3.0;
+  double rate = 60.0;
+  int savings_level = 4;
+  std::string mesh_dir = SBD_CLOTH_MESH_DIR;
+  std::string out_dir;
+  bool json = false;
+  bool compression_springs = false;
+};
+
+[[noreturn]] void usage(const std::string& problem) {
+  std::fprintf(stderr,
+               "sbd_cloth_experiment: %s\nusage: sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,"
+               "material,meshes] [--n 25,50,100] [--models none,crossover,dihedral,isometric,adaptive,lod] "
+               "[--seconds 3] [--rate 60] [--savings-level 4] [--mesh-dir DIR] [--out DIR] [--json] "
+               "[--compression-springs]\n",
+               problem.c_str());
+  std::exit(2);
+}
+
+std::vector<std::string> splitList(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream list(text);
+  std::string item;
+  while (std::getline(list, item, ',')) items.push_back(item);
+  return items;
+}
+
+double positiveNumber(const std::string& flag, const std::string& text) {
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || *end != '\0' || !(value > 0.0) || !std::isfinite(value))
+    usage(flag + " needs a positive number, got '" + text + "'");
+  return value;
+}
+
+Options parseArguments(int argc, char** argv) {
+  Options options;
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usage(flag + " needs a value");
+      return argv[++i];
+    };
+    if (flag == "--experiment") {
+      options.experiments = splitList(value());
+      for (const std::string& e : options.experiments) {
+        if (std::find(std::begin(kAllExperiments), std::end(kAllExperiments), e) == std::end(kAllExperiments))
+          usage("unknown experiment '" + e + "'");
+      }
+    } else if (flag == "--n") {
+      options.sizes.clear();
+      for (const std::string& item : splitList(value())) {
+        const double n = positiveNumber(flag, item);
+        if (n < 4 || n != std::floor(n)) usage("--n needs integers >= 4, got '" + item + "'");
+        options.sizes.push_back(static_cast<int>(n));
+      }
+    } else if (flag == "--models") {
+      options.models.clear();
+      for (const std::string& item : splitList(value())) {
+        const auto model = sbd_cloth::parseBendingModel(item);
+        if (!model) usage("unknown model '" + item + "'");
+        options.models.push_back(*model);
+      }
+    } else if (flag == "--seconds") {
+      options.seconds = positiveNumber(flag, value());
+    } else if (flag == "--rate") {
+      options.rate = positiveNumber(flag, value());
+    } else if (flag == "--savings-level") {
+      const double level = positiveNumber(flag, value());
+      if (level < 3 || level != std::floor(level)) usage("--savings-level needs an integer >= 3");
+      options.savings_level = static_cast<int>(level);
+    } else if (flag == "--mesh-dir") {
+      options.mesh_dir = value();
+    } else if (flag == "--out") {
+      options.out_dir = value();
+    } else if (flag == "--json") {
+      options.json = true;
+    } else if (flag == "--compression-springs") {
+      options.compression_springs = true;
+    } else {
+      usage("unknown argument '" + flag + "'");
+    }
+  }
+  return options;
+}
+
+// --- scenes --------------------------------------------------------------------------------------------------
+
+/// A mesh, the vertices held for the whole run, and the vertices a shape measure refers to.
+struct Scene {
+  std::string name;
+  ClothMesh mesh;
+  std::vector<VertexIndex> pins;
+  std::vector<VertexIndex> probe;  ///< vertices whose mean height the shape measure uses
+  int n = 0;
+};
+
+/// n x n vertices, 1 m x 1 m, in the vertical xz plane with row 0 on top (vertex 0 = top-left corner).
+ClothMesh verticalGrid(int n) {
+  sbd_cloth::GridSpec grid;
+  grid.nx = grid.ny = n;
+  grid.plane = sbd_cloth::GridPlane::kXZ;
+  grid.origin = Vec3(0, 0, 1);
+  return sbd_cloth::makeGridMesh(grid);
+}
+
+/// Paper Fig. 1 and 5: hanging from the top-left corner.
+Scene hangCorner(int n) { return {"hang_corner", verticalGrid(n), {0}, {}, n}; }
+
+/// Fig. 5c,d: a curtain held at its two top corners; the shape measure is the sag of its top edge's middle.
+Scene twoCornerDrape(int n) { return {"drape", verticalGrid(n), {0, n - 1}, {n / 2}, n}; }
+
+/// Fig. 5c,d: a 1 m x about 0.2 m strip lying flat (square cells of the n x n grid's spacing), clamped along its
+/// first column (a cantilever); the shape measure is the droop of its free end.
+Scene cantilever(int n) {
+  sbd_cloth::GridSpec grid;
+  grid.nx = n;
+  grid.ny = std::max(3, static_cast<int>(std::lround(0.2 * (n - 1))) + 1);
+  grid.height = static_cast<double>(grid.ny - 1) / static_cast<double>(n - 1);
+  grid.origin = Vec3(0, 0, 1);
+  Scene scene{"cantilever", sbd_cloth::makeGridMesh(grid), {}, {}, n};
+  for (int j = 0; j < grid.ny; ++j) {
+    scene.pins.push_back(j * n);
+    scene.probe.push_back(j * n + n - 1);
+  }
+  return scene;
+}
+
+/// The repository's non-grid meshes, lying in the xy plane: hung from the boundary vertex with the largest x.
+Scene meshScene(const std::string& directory, const std::string& file) {
+  Scene scene{file, sbd_cloth::loadObjMesh(directory + "/" + file), {}, {}, 0};
+  const auto& x = scene.mesh.positions;
+  VertexIndex right = 0;
+  for (std::size_t v = 1; v < x.size(); ++v) {
+    if (x[v].x() > x[right].x()) right = static_cast<VertexIndex>(v);
+  }
+  scene.pins = {right};
+  return scene;
+}
+
+// --- runs ----------------------------------------------------------------------------------------------------
+
+struct Run {
+  sbd_cloth::StepMetrics metrics;
+  double ms_per_step = 0.0;
+  std::size_t springs = 0;
+  sbd_cloth::BendingLevels levels;
+  std::vector<Vec3> positions;
+  double probe_drop = 0.0;  ///< height of the first pin minus the mean height of the probe vertices, m
+};
+
+Run simulate(const Scene& scene, const SolverOptions& options, const Options& run) {
+  sbd_cloth::ClothSolver solver(scene.mesh, options);
+  for (VertexIndex v : scene.pins) solver.pin(v);
+  std::vector<double> times;
+  const int steps = std::max(1, static_cast<int>(std::lround(run.seconds * run.rate)));
+  for (int s = 0; s < steps; ++s) times.push_back(1e3 * solver.step(1.0 / run.rate).step_time);
+  std::sort(times.begin(), times.end());
+  Run result;
+  result.metrics = solver.metrics();
+  result.ms_per_step = times[times.size() / 2];
+  result.springs = solver.bendingConstraintCount();
+  result.levels = solver.bendingLevels();
+  result.positions = solver.positions();
+  if (!scene.probe.empty()) {
+    double z = 0.0;
+    for (VertexIndex v : scene.probe) z += result.positions[v].z();
+    result.probe_drop = result.positions[scene.pins.front()].z() - z / static_cast<double>(scene.probe.size());
+  }
+  return result;
+}
+
+bool g_compression_springs = false;  // --compression-springs, for every run
+
+SolverOptions modelOptions(BendingModel model) {
+  SolverOptions options;
+  options.bending.model = model;
+  options.bending.compression_springs = g_compression_springs;
+  return options;
+}
+
+/// Writes the final shape as OBJ and the max edge stretch of each triangle, one per line, beside it.
+void writeShape(const Options& options, const std::string& stem, const Scene& scene, const Run& run) {
+  if (options.out_dir.empty()) return;
+  std::ofstream obj(options.out_dir + "/" + stem + ".obj");
+  std::ofstream stretch(options.out_dir + "/" + stem + ".stretch");
+  if (!obj || !stretch) {
+    std::fprintf(stderr, "sbd_cloth_experiment: cannot write into '%s'\n", options.out_dir.c_str());
+    std::exit(1);
+  }
+  obj << "# sbd_cloth_experiment " << stem << "\n";
+  for (const Vec3& p : run.positions) obj << "v " << p.x() << " " << p.y() << " " << p.z() << "\n";
+  const auto& rest = scene.mesh.positions;
+  for (const sbd_cloth::Triangle& t : scene.mesh.triangles) {
+    obj << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+    double worst = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const VertexIndex a = t[k], b = t[(k + 1) % 3];
+      worst = std::max(worst, (run.positions[a] - run.positions[b]).norm() / (rest[a] - rest[b]).norm());
+    }
+    stretch << worst << "\n";
+  }
+}
+
+/// One result row: the common fields plus the experiment's own (already formatted JSON members).
+struct Row {
+  std::string experiment;
+  std::string model;
+  std::string mesh;
+  int n = 0;
+  std::size_t vertices = 0;
+  Run run;
+  std::vector<std::pair<std::string, double>> extra;
+};
+
+void printJson(const Row& row) {
+  const sbd_cloth::StepMetrics& m = row.run.metrics;
+  std::printf(
+      "{\"experiment\": \"%s\", \"model\": \"%s\", \"mesh\": \"%s\", \"n\": %d, \"vertices\": %zu, \"springs\": %zu, "
+      "\"loose_level\": %d, \"tight_level\": %d, \"max_stretch\": %.5f, \"edges_over_10pct\": %d, \"degenerate\": "
+      "%d, \"min_area_ratio\": %.5f, \"ms_per_step\": %.4f, \"recoveries\": %d",
+      row.experiment.c_str(), row.model.c_str(), row.mesh.c_str(), row.n, row.vertices, row.run.springs,
+      row.run.levels.loose, row.run.levels.tight, m.max_stretch, m.edges_over_10pct, m.degenerate_triangles,
+      m.min_area_ratio, row.run.ms_per_step, m.recoveries);
+  for (const auto& [key, value] : row.extra) std::printf(", \"%s\": %.6g", key.c_str(), value);
+  std::printf("}\n");
+  std::fflush(stdout);
+}
+
+void printTableHeader(const std::vector<std::string>& extra_columns) {
+  std::printf("\n| experiment | mesh | model | n | vertices | springs | levels | max stretch | edges > 10%% | "
+              "degenerate | min area ratio | ms/step |");
+  for (const std::string& c : extra_columns) std::printf(" %s |", c.c_str());
+  std::printf("\n|---|---|---|---|---|---|---|---|---|---|---|---|");
+  for (std::size_t i = 0; i < extra_columns.size(); ++i) std::printf("---|");
+  std::printf("\n");
+}
+
+void printTableRow(const Row& row) {
+  const sbd_cloth::StepMetrics& m = row.run.metrics;
+  std::printf("| %s | %s | %s | %d | %zu | %zu | %d/%d | %.3f | %d | %d | %.3f | %.2f |", row.experiment.c_str(),
+              row.mesh.c_str(), row.model.c_str(), row.n, row.vertices, row.run.springs, row.run.levels.loose,
+              row.run.levels.tight, m.max_stretch, m.edges_over_10pct, m.degenerate_triangles, m.min_area_ratio,
+              row.run.ms_per_step);
+  for (const auto& [key, value] : row.extra) std::printf(" %.4g |", value);
+  std::printf("\n");
+  std::fflush(stdout);
+}
+
+class Reporter {
+ public:
+  explicit Reporter(const Options& options) : options_(options) {}
+  void section(const std::string& title, const std::vector<std::string>& extra_columns) {
+    if (options_.json) return;
+    std::printf("\n## %s\n", title.c_str());
+    printTableHeader(extra_columns);
+  }
+  void add(const Row& row) {
+    if (options_.json) {
+      printJson(row);
+    } else {
+      printTableRow(row);
+    }
+  }
+  void note(const std::string& text) {
+    if (!options_.json) std::printf("\n%s\n", text.c_str());
+  }
+
+ private:
+  const Options& options_;
+};
+
+std::string modelName(BendingModel model) { return sbd_cloth::bendingModelName(model); }
+
+// --- experiments -----------------------------------------------------------------------------------------------
+
+void hangCornerExperiment(const Options& options, Reporter& report) {
+  report.section("hang_corner: hanging from one corner (paper Fig. 1, 5)", {});
+  for (int n : options.sizes) {
+    const Scene scene = hangCorner(n);
+    for (BendingModel model : options.models) {
+      Row row{"hang_corner", modelName(model), "grid", n, scene.mesh.vertexCount(),
+              simulate(scene, modelOptions(model), options), {}};
+      writeShape(options, "hang_corner_" + row.model + "_n" + std::to_string(n), scene, row.run);
+      report.add(row);
+    }
+  }
+}
+
+/// (max - min) / mean of the values.
+double relativeSpread(const std::vector<double>& values) {
+  if (values.empty()) return 0.0;
+  const auto [low, high] = std::minmax_element(values.begin(), values.end());
+  double mean = 0.0;
+  for (double v : values) mean += v;
+  mean /= static_cast<double>(values.size());
+  return mean != 0.0 ? (*high - *low) / std::abs(mean) : 0.0;
+}
+
+void drapeExperiment(const Options& options, Reporter& report) {
+  report.section("drape: stiffness against resolution (paper Fig. 5c,d)", {"sag m", "tip droop m"});
+  std::map<BendingModel, std::vector<double>> sags, droops;
+  for (int n : options.sizes) {
+    const Scene curtain = twoCornerDrape(n);
+    const Scene strip = cantilever(n);
+    for (BendingModel model : options.models) {
+      Row row{"drape", modelName(model), "grid", n, curtain.mesh.vertexCount(),
+              simulate(curtain, modelOptions(model), options), {}};
+      const Run cantilever_run = simulate(strip, modelOptions(model), options);
+      row.extra = {{"sag", row.run.probe_drop}, {"tip_droop", cantilever_run.probe_drop}};
+      sags[model].push_back(row.run.probe_drop);
+      droops[model].push_back(cantilever_run.probe_drop);
+      writeShape(options, "drape_" + row.model + "_n" + std::to_string(n), curtain, row.run);
+      report.add(row);
+    }
+  }
+  std::ostringstream spread;
+  spread << "Spread over n = ";
+  for (int n : options.sizes) spread << n << " ";
+  spread << "((max - min) / mean):";
+  for (BendingModel model : options.models) {
+    spread << " " << modelName(model) << " sag " << 100.0 * relativeSpread(sags[model]) << " %, tip droop "
+           << 100.0 * relativeSpread(droops[model]) << " %;";
+    if (options.json) {
+      std::printf("{\"experiment\": \"drape_spread\", \"model\": \"%s\", \"sag_spread\": %.5f, "
+                  "\"tip_droop_spread\": %.5f}\n",
+                  modelName(model).c_str(), relativeSpread(sags[model]), relativeSpread(droops[model]));
+    }
+  }
+  report.note(spread.str());
+}
+
+void lodSavingsExperiment(const Options& options, Reporter& report) {
+  report.section("lod_savings: exact-ring (lod) against all-rings (adaptive) connection at loose level " +
+                     std::to_string(options.savings_level) + " (paper Fig. 6)",
+                 {"spring saving", "shape rms / size"});
+  for (int n : options.sizes) {
+    const Scene scene = twoCornerDrape(n);
+    SolverOptions adaptive = modelOptions(BendingModel::kAdaptive);
+    SolverOptions lod = modelOptions(BendingModel::kLod);
+    adaptive.bending.loose_level = lod.bending.loose_level = options.savings_level;
+    const Run adaptive_run = simulate(scene, adaptive, options);
+    const Run lod_run = simulate(scene, lod, options);
+    double squared = 0.0;
+    for (std::size_t v = 0; v < lod_run.positions.size(); ++v)
+      squared += (lod_run.positions[v] - adaptive_run.positions[v]).squaredNorm();
+    const double shape_rms = std::sqrt(squared / static_cast<double>(lod_run.positions.size())) / 1.0;  // 1 m side
+    const double saving = 1.0 - static_cast<double>(lod_run.springs) / static_cast<double>(adaptive_run.springs);
+    report.add({"lod_savings", "adaptive", "grid", n, scene.mesh.vertexCount(), adaptive_run, {}});
+    report.add({"lod_savings", "lod", "grid", n, scene.mesh.vertexCount(), lod_run,
+                {{"spring_saving", saving}, {"shape_rms", shape_rms}}});
+  }
+}
+
+void materialExperiment(const Options& options, Reporter& report) {
+  const int n = options.sizes.size() > 1 ? options.sizes[1] : options.sizes.front();
+  report.section("material: bending compliance over two decades at n = " + std::to_string(n) + " (paper Fig. 8)",
+                 {"compliance factor", "sag m", "tip droop m"});
+  const Scene curtain = twoCornerDrape(n);
+  const Scene strip = cantilever(n);
+  for (BendingModel model : options.models) {
+    if (model == BendingModel::kNone) continue;
+    for (double factor : {0.1, 0.316, 1.0, 3.16, 10.0}) {
+      SolverOptions scaled = modelOptions(model);
+      scaled.bending.spring_compliance *= factor;
+      scaled.bending.bending_compliance *= factor;
+      Row row{"material", modelName(model), "grid", n, curtain.mesh.vertexCount(), simulate(curtain, scaled, options),
+              {}};
+      row.extra = {{"compliance_factor", factor},
+                   {"sag", row.run.probe_drop},
+                   {"tip_droop", simulate(strip, scaled, options).probe_drop}};
+      report.add(row);
+    }
+  }
+}
+
+void meshesExperiment(const Options& options, Reporter& report) {
+  report.section("meshes: non-grid meshes hanging from a boundary vertex (paper Fig. 7)", {});
+  for (const char* file : {"disc.obj", "hexagon_uv.obj"}) {
+    const Scene scene = meshScene(options.mesh_dir, file);
+    for (BendingModel model : options.models) {
+      Row row{"meshes", modelName(model), file, 0, scene.mesh.vertexCount(),
+              simulate(scene, modelOptions(model), options), {}};
+      writeShape(options, std::string("meshes_") + row.model + "_" + file, scene, row.run);
+      report.add(row);
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options options = parseArguments(argc, argv);
+  g_compression_springs = options.compression_springs;
+  Reporter report(options);
+  if (!options.json) {
+    std::printf("# sbd_cloth_experiment: %.2f s at %.0f Hz per run, default solver options (10 substeps x 1 "
+                "iteration)\n",
+                options.seconds, options.rate);
+  }
+  try {
+    for (const std::string& experiment : options.experiments) {
+      if (experiment == "hang_corner") hangCornerExperiment(options, report);
+      if (experiment == "drape") drapeExperiment(options, report);
+      if (experiment == "lod_savings") lodSavingsExperiment(options, report);
+      if (experiment == "material") materialExperiment(options, report);
+      if (experiment == "meshes") meshesExperiment(options, report);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sbd_cloth_experiment: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

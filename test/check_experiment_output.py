@@ -1,0 +1,92 @@
+#!/usr/bin/env python3
+"""Runs sbd_cloth_experiment on tiny meshes and checks that every experiment emits well-formed JSON lines with
+the documented fields and counts, that the shapes are written, and that a bad argument is refused.
+Usage: check_experiment_output.py PATH_TO_sbd_cloth_experiment"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+COMMON = ["experiment", "model", "n", "vertices", "springs", "max_stretch", "edges_over_10pct", "degenerate",
+          "min_area_ratio", "ms_per_step"]
+MODELS = ["none", "crossover", "dihedral", "isometric", "adaptive", "lod"]
+SIZES = [6, 8]
+
+
+def fail(message):
+    print("FAIL: " + message)
+    sys.exit(1)
+
+
+def main():
+    binary = sys.argv[1]
+    with tempfile.TemporaryDirectory() as out:
+        run = subprocess.run([binary, "--n", ",".join(map(str, SIZES)), "--seconds", "0.1", "--json", "--out", out],
+                             capture_output=True, text=True, timeout=300)
+        if run.returncode != 0:
+            fail("exit code %d: %s" % (run.returncode, run.stderr))
+        rows = []
+        for number, line in enumerate(run.stdout.splitlines(), 1):
+            try:
+                rows.append(json.loads(line))
+            except ValueError as error:
+                fail("line %d is not JSON (%s): %s" % (number, error, line))
+
+        def of(experiment):
+            return [r for r in rows if r["experiment"] == experiment]
+
+        for row in rows:
+            if row["experiment"] == "drape_spread":
+                continue
+            missing = [key for key in COMMON if key not in row]
+            if missing:
+                fail("%s row lacks %s" % (row["experiment"], missing))
+            if not all(isinstance(row[k], (int, float)) for k in COMMON[2:]):
+                fail("non-numeric field in %s" % row)
+        expected = {"hang_corner": len(SIZES) * len(MODELS), "drape": len(SIZES) * len(MODELS),
+                    "lod_savings": 2 * len(SIZES), "material": 5 * (len(MODELS) - 1), "meshes": 2 * len(MODELS),
+                    "drape_spread": len(MODELS)}
+        for experiment, count in expected.items():
+            if len(of(experiment)) != count:
+                fail("%s: %d rows, expected %d" % (experiment, len(of(experiment)), count))
+        if sorted({r["model"] for r in of("hang_corner")}) != sorted(MODELS):
+            fail("hang_corner models: %s" % {r["model"] for r in of("hang_corner")})
+        for row in of("hang_corner"):
+            if row["vertices"] != row["n"] ** 2:
+                fail("hang_corner n=%d has %d vertices" % (row["n"], row["vertices"]))
+            if (row["springs"] == 0) != (row["model"] == "none"):
+                fail("hang_corner %s has %d bending constraints" % (row["model"], row["springs"]))
+        for row in of("drape"):
+            if "sag" not in row or "tip_droop" not in row:
+                fail("drape row without sag / tip_droop: %s" % row)
+        for row in of("lod_savings"):
+            if row["model"] == "lod" and not ("shape_rms" in row and "spring_saving" in row):
+                fail("lod_savings lod row without shape_rms / spring_saving: %s" % row)
+        lod = [r for r in of("lod_savings") if r["model"] == "lod"]
+        adaptive = [r for r in of("lod_savings") if r["model"] == "adaptive"]
+        for l, a in zip(lod, adaptive):
+            if not l["springs"] < a["springs"]:
+                fail("lod_savings: lod has %d springs, adaptive %d" % (l["springs"], a["springs"]))
+        if sorted({r["mesh"] for r in of("meshes")}) != ["disc.obj", "hexagon_uv.obj"]:
+            fail("meshes: %s" % {r["mesh"] for r in of("meshes")})
+
+        shape = os.path.join(out, "hang_corner_lod_n8.obj")
+        if not os.path.exists(shape):
+            fail("no shape written: %s" % sorted(os.listdir(out))[:5])
+        with open(shape) as obj:
+            vertices = sum(1 for line in obj if line.startswith("v "))
+        if vertices != 64:
+            fail("%s has %d vertices" % (shape, vertices))
+        with open(shape.replace(".obj", ".stretch")) as stretch:
+            if sum(1 for _ in stretch) != 2 * 7 * 7:
+                fail("stretch file does not have one line per triangle")
+
+    bad = subprocess.run([binary, "--experiment", "hang_sideways"], capture_output=True, text=True, timeout=60)
+    if bad.returncode != 2 or "unknown experiment 'hang_sideways'" not in bad.stderr:
+        fail("bad experiment name: exit %d, %s" % (bad.returncode, bad.stderr))
+    print("OK: %d JSON lines, every experiment and field present" % len(rows))
+
+
+if __name__ == "__main__":
+    main()
