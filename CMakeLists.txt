@@ -11,20 +11,25 @@ endif()
 set(SBD_CLOTH_WARNINGS -Wall -Wextra -Wpedantic -Wno-psabi)
 
 find_package(catkin REQUIRED COMPONENTS
-  roscpp roslib std_msgs geometry_msgs visualization_msgs tf2 tf2_ros tf2_eigen tf2_geometry_msgs
-  message_generation)
+  roscpp roslib std_msgs std_srvs geometry_msgs visualization_msgs tf2 tf2_ros tf2_eigen tf2_geometry_msgs
+  message_generation dynamic_reconfigure)
 find_package(Eigen3 REQUIRED)
 find_package(tinyobjloader CONFIG REQUIRED)
 # Bullet only for sbd_cloth_bench's side-by-side run (single precision, as Debian's default config gives it).
 find_package(Bullet CONFIG REQUIRED)
 
-# --- messages and services (ROS adapter only): none yet. The node publishes only visualization_msgs so far;
-# msg/ and srv/ arrive with its state message and pin/grasp services (add_message_files / generate_messages here).
+# --- messages, services and live tuning (ROS adapter only) --------------------------------------------------------
+add_message_files(FILES ClothCommand.msg ClothState.msg)
+add_service_files(FILES Command.srv)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+# cfg/Cloth.cfg -> ClothConfig.h (dynamic_reconfigure: compliances, damping, substeps, gravity).
+generate_dynamic_reconfigure_options(cfg/Cloth.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES sbd_cloth_core sbd_cloth_ros
-  CATKIN_DEPENDS roscpp roslib std_msgs geometry_msgs visualization_msgs tf2 tf2_ros message_runtime
+  CATKIN_DEPENDS roscpp roslib std_msgs std_srvs geometry_msgs visualization_msgs tf2 tf2_ros message_runtime
+    dynamic_reconfigure
   DEPENDS EIGEN3)
 
 # --- ROS-free core: Eigen, tinyobjloader and the standard library only -------------------------------------------
@@ -59,7 +64,8 @@ add_library(sbd_cloth_ros
 target_include_directories(sbd_cloth_ros PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(sbd_cloth_ros PUBLIC sbd_cloth_core ${catkin_LIBRARIES})
 target_compile_options(sbd_cloth_ros PRIVATE ${SBD_CLOTH_WARNINGS})
-add_dependencies(sbd_cloth_ros ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
+add_dependencies(sbd_cloth_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg
+  ${catkin_EXPORTED_TARGETS})
 
 add_executable(sbd_cloth_node src/sbd_cloth_node.cpp)
 target_link_libraries(sbd_cloth_node PRIVATE sbd_cloth_ros)

@@ -14,12 +14,14 @@
   <depend>roscpp</depend>
   <depend>roslib</depend>
   <depend>std_msgs</depend>
+  <depend>std_srvs</depend>
   <depend>geometry_msgs</depend>
   <depend>visualization_msgs</depend>
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_eigen</depend>
   <depend>tf2_geometry_msgs</depend>
+  <depend>dynamic_reconfigure</depend>
   <depend>eigen</depend>
   <depend>tinyobjloader</depend>
   <!-- Bullet only for sbd_cloth_bench's side-by-side run against btSoftBody -->

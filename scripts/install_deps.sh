@@ -14,6 +14,7 @@ packages=(
   rospack-tools rosbash python3-rospy python3-rostopic python3-rosservice python3-rosparam python3-rosnode
   python3-std-msgs python3-geometry-msgs python3-std-srvs python3-visualization-msgs python3-sensor-msgs
   python3-tf2-msgs python3-tf2-ros python3-tf2-geometry-msgs
+  libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   libtinyobjloader-dev libbullet-dev
   rviz xvfb imagemagick
 )
