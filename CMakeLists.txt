@@ -58,6 +58,7 @@ target_compile_options(sbd_cloth_bench PRIVATE ${SBD_CLOTH_WARNINGS})
 add_library(sbd_cloth_ros
   src/ros/parameters.cpp
   src/ros/mesh_params.cpp
+  src/ros/solver_params.cpp
   src/ros/marker_conversion.cpp
   src/ros/cloth_node.cpp
 )

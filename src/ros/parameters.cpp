@@ -144,6 +144,26 @@ double readDouble(const ros::NodeHandle& nh, const std::string& key, double fall
   return toDouble(value);
 }
 
+int readInt(const ros::NodeHandle& nh, const std::string& key, int fallback, const std::string& meaning) {
+  XmlRpcValue value;
+  if (!nh.getParam(key, value)) return fallback;
+  if (!isInteger(value)) {
+    throw ParameterError(fullKey(nh, key) + ": expected an integer " + meaning + ", got " +
+                         describeValue(value));
+  }
+  return static_cast<const int&>(value);
+}
+
+bool readBool(const ros::NodeHandle& nh, const std::string& key, bool fallback, const std::string& meaning) {
+  XmlRpcValue value;
+  if (!nh.getParam(key, value)) return fallback;
+  if (value.getType() != XmlRpcValue::TypeBoolean) {
+    throw ParameterError(fullKey(nh, key) + ": expected true or false " + meaning + ", got " +
+                         describeValue(value));
+  }
+  return static_cast<const bool&>(value);
+}
+
 std::string readString(const ros::NodeHandle& nh, const std::string& key, const std::string& fallback,
                        const std::string& meaning) {
   XmlRpcValue value;

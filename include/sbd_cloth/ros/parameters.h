@@ -34,6 +34,12 @@ std::string fullKey(const ros::NodeHandle& nh, const std::string& key);
 double readDouble(const ros::NodeHandle& nh, const std::string& key, double fallback,
                   const std::string& meaning);
 
+/// One integer (a number with a fraction is an error). \throw ParameterError if set but not an integer.
+int readInt(const ros::NodeHandle& nh, const std::string& key, int fallback, const std::string& meaning);
+
+/// true or false. \throw ParameterError if set but not a boolean.
+bool readBool(const ros::NodeHandle& nh, const std::string& key, bool fallback, const std::string& meaning);
+
 /// One string. \throw ParameterError if set but not a string.
 std::string readString(const ros::NodeHandle& nh, const std::string& key, const std::string& fallback,
                        const std::string& meaning);
