@@ -59,6 +59,7 @@ add_library(sbd_cloth_ros
   src/ros/parameters.cpp
   src/ros/mesh_params.cpp
   src/ros/solver_params.cpp
+  src/ros/commands.cpp
   src/ros/marker_conversion.cpp
   src/ros/cloth_node.cpp
 )
