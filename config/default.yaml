@@ -1,11 +1,22 @@
-# sbd_cloth_node: the shipped default cloth, a 1 m x 1 m square hanging in front of the origin.
-# Loaded into the node's private namespace by launch/cloth.launch (<rosparam command="load">), so every key here
-# is ~<key>, e.g. /sbd_cloth/mesh/size. Bad values stop the node at startup with a message naming the key.
+# sbd_cloth_node: the shipped default cloth, a 1 m x 1 m square hanging in front of the origin from its two top
+# corners. Loaded into the node's private namespace by launch/cloth.launch (<rosparam command="load">), so every
+# key here is ~<key>, e.g. /sbd_cloth/mesh/size. Bad values stop the node at startup with a message naming the
+# key. Keys left out take the default given in their comment (the core's SolverOptions defaults).
 
-# Frame of the published positions and markers (string). Default: world.
+# The cloth frame: positions, markers, obstacles and gravity are in it; grasp frames are looked up in it
+# (string, not empty). Default: world.
 frame_id: world
-# Rate of the node's timer, which steps the cloth and publishes ~markers, in Hz (finite, > 0). Default: 60.
+# Simulation ticks per second, Hz (finite, > 0): each tick advances 1 / rate s of ROS time (so /use_sim_time
+# works). Default: 60.
 rate: 60.0
+# ~markers messages per second, Hz (finite, > 0), published only while someone subscribes. Default: 30.
+publish_rate: 30.0
+# A grasp whose follow_frame had no transform for this long, s of ROS time (> 0), holds its last pose and
+# warns. Default: 0.5.
+grasp_frame_timeout: 0.5
+# Vertices held fixed at start-up and after ~reset (indices; with bending/pin_ring > 0 their ring neighbours
+# are held too). Default: [] (none). Here: the two top corners of the 25 x 25 grid.
+pins: [0, 24]
 
 mesh:
   # Where the rest mesh comes from: grid (generated), obj (Wavefront file, keys file/scale/origin) or inline
@@ -21,3 +32,72 @@ mesh:
   # Plane of the grid: xy (lying flat, second axis +y) or xz (hanging, second axis pointing down -z).
   # Default: xy.
   plane: xz
+
+solver:
+  # Substeps per tick (integer >= 1); more = stiffer and more accurate, linear cost. Default: 10. Live-tunable.
+  substeps: 10
+  # Gauss-Seidel iterations per substep (integer >= 1). Default: 1. Live-tunable.
+  iterations: 1
+  # Gravity [x, y, z] in the cloth frame, m/s^2 (finite). Default: [0.0, 0.0, -9.81]. Live-tunable.
+  gravity: [0.0, 0.0, -9.81]
+
+material:
+  # Mass per rest area, kg/m^2 (> 0; cotton shirting 0.1 - 0.15). Default: 0.1. Fixed after start-up.
+  areal_density: 0.1
+  # Compliance (inverse stiffness) of stretch along the material axes, m/N (>= 0; 1e-4 = 10 kN/m).
+  # Default: 1e-4. Live-tunable.
+  stretch_compliance: 1.0e-4
+  # Compliance of shear, m/N (>= 0). Default: 1e-3. Live-tunable.
+  shear_compliance: 1.0e-3
+  # SBD's normalised stretch constraint |f_i| - 1 instead of S_ii - 1 (bool, slower path). Default: false.
+  normalize_stretch: false
+  # Normalised shear constraint (cosine between the deformed axes) instead of S_12 (bool). Default: false.
+  normalize_shear: false
+
+damping:
+  # XPBD Rayleigh damping of strain rates, beta in s (>= 0; large values also soften the cloth). Default: 0.
+  # Live-tunable.
+  strain: 0.0
+  # Rigid-motion-preserving damping rate, 1/s (>= 0): settles swinging without slowing the fall. Default: 1.0.
+  # Live-tunable.
+  deformation: 1.0
+  # Air drag rate, 1/s (>= 0): v *= exp(-rate h) per substep, damps rigid motion too. Default: 0.1.
+  # Live-tunable.
+  air_drag: 0.1
+
+contact:
+  # Distance the cloth keeps from obstacle surfaces, m (>= 0). Default: 0.005.
+  thickness: 0.005
+
+bending:
+  # Bending model: none, crossover, dihedral, isometric, adaptive or lod (see README "Solver"). Default: lod.
+  # Fixed after start-up, as are the levels, level_span, tight_level_offset and pin_ring.
+  model: lod
+  # Ring level of the springs of free vertices (integer: 0 = automatic from level_span, or >= 2). Default: 0.
+  loose_level: 0
+  # Ring level of the springs of held vertices (integer: 0 = loose level + tight_level_offset, or > loose level).
+  # Default: 0.
+  tight_level: 0
+  # Automatic loose level: spring span as a fraction of the rest bounding-box diagonal (> 0). Default: 0.05.
+  level_span: 0.05
+  # Automatic tight level = loose level + this (integer >= 1). Default: 2.
+  tight_level_offset: 2
+  # A pin or grasp also holds the vertex's neighbours up to this ring (integer >= 0; 0 = the vertex alone).
+  # Default: 1.
+  pin_ring: 1
+  # Compliance of the spring network, m/N per unit strain (>= 0). Default: 1e-3. Live-tunable.
+  spring_compliance: 1.0e-3
+  # Compliance of the dihedral (1/(N m) per rad^2) and isometric (1/(N m)) constraints (>= 0). Default: 1.0.
+  # Live-tunable.
+  bending_compliance: 1.0
+
+# Rigid obstacles in the cloth frame, a list of maps (default: none). Fields per type:
+#   plane:   point [x, y, z] m (default [0, 0, 0]), normal [x, y, z] (default [0, 0, 1]); the half-space below
+#            is solid (a table top or the floor)
+#   sphere:  center [x, y, z] m (default [0, 0, 0]), radius m (required, > 0)
+#   box:     center, rpy [roll, pitch, yaw] rad (default [0, 0, 0]), half_extents [x, y, z] m (required, > 0)
+#   capsule: center, rpy (axis = rotated z axis), half_length m (required, >= 0), radius m (required, > 0)
+#   every type: friction, Coulomb coefficient (>= 0), default 0.5
+# Here: the floor.
+obstacles:
+  - {type: plane, point: [0.0, 0.0, 0.0], normal: [0.0, 0.0, 1.0], friction: 0.5}

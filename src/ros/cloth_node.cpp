@@ -1,8 +1,10 @@
 #include <sbd_cloth/ros/cloth_node.h>
-#include <sbd_cloth/ros/marker_conversion.h>
 #include <sbd_cloth/ros/mesh_params.h>
 #include <sbd_cloth/ros/parameters.h>
+#include <sbd_cloth/ros/solver_params.h>
+#include <tf2_eigen/tf2_eigen.h>
 
+#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <utility>
@@ -10,25 +12,48 @@
 namespace sbd_cloth {
 namespace {
 
-/// Seconds between two status lines.
+/// Seconds between two status lines, and of the overrun / falling-behind warnings' throttling.
 constexpr double kStatusPeriod = 5.0;
+/// Wall-clock seconds over which the achieved rate and the real-time factor are measured.
+constexpr double kRateWindow = 1.0;
+/// Below this fraction of the ticks ROS time asked for, the node warns that it falls behind.
+constexpr double kBehindFraction = 0.9;
+/// Wall-clock seconds a service call waits for the tick that applies its command.
+constexpr double kServiceTimeout = 5.0;
+
+void checkRate(const ros::NodeHandle& nh, const std::string& key, double value) {
+  if (!(std::isfinite(value) && value > 0.0)) {
+    std::ostringstream message;
+    message << fullKey(nh, key) << ": expected a finite number > 0 (Hz), got " << value;
+    throw ParameterError(message.str());
+  }
+}
 
 }  // namespace
 
 ClothNode::ClothNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
     : nh_(std::move(nh)), private_nh_(std::move(private_nh)) {}
 
+ClothNode::~ClothNode() {
+  if (command_spinner_) command_spinner_->stop();
+}
+
 ClothNodeOptions ClothNode::readOptions() const {
   ClothNodeOptions options;
-  options.frame_id =
-      readString(private_nh_, "frame_id", options.frame_id, "(frame of the published positions)");
+  options.frame_id = readString(private_nh_, "frame_id", options.frame_id, "(the cloth frame)");
   if (options.frame_id.empty()) {
     throw ParameterError(fullKey(private_nh_, "frame_id") + ": expected a frame name, got an empty string");
   }
   options.rate_hz = readDouble(private_nh_, "rate", options.rate_hz, "(> 0, in Hz)");
-  if (!(std::isfinite(options.rate_hz) && options.rate_hz > 0.0)) {
+  checkRate(private_nh_, "rate", options.rate_hz);
+  options.publish_rate_hz = readDouble(private_nh_, "publish_rate", options.publish_rate_hz, "(> 0, in Hz)");
+  checkRate(private_nh_, "publish_rate", options.publish_rate_hz);
+  options.grasp_frame_timeout =
+      readDouble(private_nh_, "grasp_frame_timeout", options.grasp_frame_timeout, "(> 0, in s)");
+  if (!(std::isfinite(options.grasp_frame_timeout) && options.grasp_frame_timeout > 0.0)) {
     std::ostringstream message;
-    message << fullKey(private_nh_, "rate") << ": expected a finite number > 0 (Hz), got " << options.rate_hz;
+    message << fullKey(private_nh_, "grasp_frame_timeout") << ": expected a finite number > 0 (s), got "
+            << options.grasp_frame_timeout;
     throw ParameterError(message.str());
   }
   return options;
@@ -36,75 +61,351 @@ ClothNodeOptions ClothNode::readOptions() const {
 
 bool ClothNode::init() {
   std::string mesh_description;
+  SolverOptions solver_options;
   try {
     options_ = readOptions();
     LoadedMesh loaded = loadMeshParameters(private_nh_);
     for (const std::string& warning : loaded.warnings) ROS_WARN("%s", warning.c_str());
     mesh_ = std::move(loaded.mesh);
     mesh_description = std::move(loaded.description);
-  } catch (const std::runtime_error& error) {  // ParameterError, MeshError
+    solver_options = loadSolverOptions(private_nh_);
+    obstacles_ = loadObstacles(private_nh_);
+    initial_pins_ = loadPins(private_nh_, mesh_.vertexCount());
+    solver_ = std::make_unique<ClothSolver>(mesh_, solver_options);
+    solver_->setObstacles(obstacles_);
+    for (const VertexIndex v : initial_pins_) solver_->pin(v);
+  } catch (const std::exception& error) {  // ParameterError, MeshError; the solver's own checks as a backstop
     ROS_FATAL("%s; not starting", error.what());
     return false;
   }
-  topology_.emplace(mesh_);
-  positions_ = mesh_.positions;
-  markers_ = makeClothMarkers(options_.frame_id, mesh_.triangleCount(), topology_->edges().size());
+  commands_ = std::make_unique<ClothCommands>(solver_.get(), options_.frame_id);
+  markers_ = std::make_unique<ClothMarkers>(options_.frame_id, mesh_, solver_->topology(), obstacles_);
+  state_.header.frame_id = options_.frame_id;
+  for (const Triangle& t : mesh_.triangles) state_.triangles.insert(state_.triangles.end(), t.begin(), t.end());
+  state_.positions.resize(mesh_.vertexCount());
   logSummary(mesh_description);
 
   // Only now that everything is valid: a refused config must not leave a publisher behind.
+  tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_);  // its own spinning thread
   markers_pub_ = private_nh_.advertise<visualization_msgs::MarkerArray>("markers", 1);
-  status_start_ = ros::WallTime::now();
-  timer_ = nh_.createTimer(ros::Duration(1.0 / options_.rate_hz), &ClothNode::onTimer, this);
+  state_pub_ = private_nh_.advertise<ClothState>("state", 10);
+
+  reconfigure_server_ =
+      std::make_unique<dynamic_reconfigure::Server<ClothConfig>>(reconfigure_mutex_, private_nh_);
+  ClothConfig config;
+  config.substeps = solver_options.substeps;
+  config.iterations = solver_options.iterations;
+  config.gravity_x = solver_options.gravity.x();
+  config.gravity_y = solver_options.gravity.y();
+  config.gravity_z = solver_options.gravity.z();
+  config.stretch_compliance = solver_options.stretch_compliance;
+  config.shear_compliance = solver_options.shear_compliance;
+  config.spring_compliance = solver_options.bending.spring_compliance;
+  config.bending_compliance = solver_options.bending.bending_compliance;
+  config.strain_damping = solver_options.strain_damping;
+  config.deformation_damping = solver_options.deformation_damping;
+  config.air_drag = solver_options.air_drag;
+  reconfigure_server_->updateConfig(config);  // start from the start-up parameters, not the .cfg defaults
+  reconfigure_server_->setCallback(
+      [this](const ClothConfig& c, uint32_t level) { onReconfigure(c, level); });
+
+  status_start_ = window_start_wall_ = ros::WallTime::now();
+  window_start_ros_ = ros::Time::now();
+  tick_timer_ = nh_.createTimer(ros::Duration(1.0 / options_.rate_hz), &ClothNode::onTick, this);
+  marker_timer_ = nh_.createTimer(ros::Duration(1.0 / options_.publish_rate_hz), &ClothNode::onMarkerTimer, this);
+
+  ros::NodeHandle command_nh(private_nh_);
+  command_nh.setCallbackQueue(&command_queue_);
+  command_sub_ = command_nh.subscribe("command", 10, &ClothNode::onCommandTopic, this);
+  command_service_ = command_nh.advertiseService("command", &ClothNode::onCommandService, this);
+  reset_service_ = command_nh.advertiseService("reset", &ClothNode::onResetService, this);
+  command_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &command_queue_);
+  command_spinner_->start();
   return true;
 }
 
 void ClothNode::logSummary(const std::string& mesh_description) const {
-  const BoundingBox& bounds = topology_->restBounds();
+  const MeshTopology& topology = solver_->topology();
+  const BoundingBox& bounds = topology.restBounds();
+  std::ostringstream pins;
+  for (const VertexIndex v : initial_pins_) pins << (pins.tellp() > 0 ? ", " : "") << v;
   ROS_INFO_STREAM("cloth mesh: " << mesh_description << "\n  " << mesh_.vertexCount() << " vertices, "
-                                 << mesh_.triangleCount() << " triangles, " << topology_->edges().size()
-                                 << " edges, mean rest edge length " << topology_->meanRestEdgeLength()
+                                 << mesh_.triangleCount() << " triangles, " << topology.edges().size()
+                                 << " edges, mean rest edge length " << topology.meanRestEdgeLength()
                                  << " m, rest bounds " << formatVec(bounds.min) << " .. "
-                                 << formatVec(bounds.max) << " m\n  publishing "
-                                 << private_nh_.resolveName("markers") << " in frame '" << options_.frame_id
-                                 << "' at " << options_.rate_hz << " Hz");
+                                 << formatVec(bounds.max) << " m, mass " << solver_->totalMass() << " kg"
+                                 << "\n  solver: " << describeSolverOptions(solver_->options())
+                                 << "\n  pins: [" << pins.str() << "] (" << solver_->pinnedVertices().size()
+                                 << " vertices held), " << obstacles_.size() << " obstacle(s)"
+                                 << "\n  frame '" << options_.frame_id << "', " << options_.rate_hz
+                                 << " Hz ticks of " << 1e3 / options_.rate_hz << " ms, markers at "
+                                 << options_.publish_rate_hz << " Hz on " << private_nh_.resolveName("markers")
+                                 << ", state on " << private_nh_.resolveName("state"));
 }
 
-void ClothNode::onTimer(const ros::TimerEvent& event) {
-  // The solver step goes here: advance by 1 / options_.rate_hz and copy its positions into positions_.
-  publishMarkers(event.current_real);
-  monitor(event);
+// --- command thread -------------------------------------------------------------------------------------------
+
+std::optional<Isometry3> ClothNode::lookupFrame(const std::string& frame, ros::Time* stamp) const {
+  if (frame == options_.frame_id) {
+    if (stamp) *stamp = ros::Time(0);
+    return Isometry3::Identity();
+  }
+  try {
+    // ros::Time(0): the latest transform tf has; no timeout, so this never blocks.
+    const geometry_msgs::TransformStamped transform =
+        tf_buffer_.lookupTransform(options_.frame_id, frame, ros::Time(0));
+    if (stamp) *stamp = transform.header.stamp;
+    const Isometry3 pose = tf2::transformToEigen(transform);
+    if (!isFiniteRigidTransform(pose)) return std::nullopt;
+    return pose;
+  } catch (const tf2::TransformException& e) {
+    ROS_DEBUG("tf lookup of '%s' in '%s' failed: %s", frame.c_str(), options_.frame_id.c_str(), e.what());
+    return std::nullopt;
+  }
 }
 
-void ClothNode::publishMarkers(const ros::Time& stamp) {
-  if (markers_pub_.getNumSubscribers() == 0) return;  // filling ~100 kB of points is the expensive part
-  fillClothMarkers(positions_, mesh_.triangles, topology_->edges(), stamp, &markers_);
-  markers_pub_.publish(markers_);
-  ++publishes_since_status_;
+CommandResult ClothNode::submit(const std::shared_ptr<PendingCommand>& pending) {
+  std::unique_lock<std::mutex> lock(pending_mutex_);
+  pending_.push_back(pending);
+  if (!pending->from_service) return CommandResult{true, "queued", {}};
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(kServiceTimeout);
+  while (!pending->done && ros::ok()) {
+    if (pending_done_.wait_until(lock, deadline) == std::cv_status::timeout && !pending->done) {
+      if (pending->taken) continue;  // being applied right now: the result is moments away
+      for (auto it = pending_.begin(); it != pending_.end(); ++it) {
+        if (*it == pending) {
+          pending_.erase(it);
+          break;
+        }
+      }
+      std::ostringstream message;
+      message << "not applied: no simulation tick within " << kServiceTimeout
+              << " s (is ROS time advancing? with /use_sim_time, is /clock published?)";
+      return CommandResult{false, message.str(), {}};
+    }
+  }
+  if (!pending->done) return CommandResult{false, "not applied: the node is shutting down", {}};
+  return pending->result;
 }
 
-void ClothNode::monitor(const ros::TimerEvent& event) {
+void ClothNode::onCommandTopic(const ClothCommand::ConstPtr& command) {
+  auto pending = std::make_shared<PendingCommand>();
+  const std::string error =
+      prepareCommand(*command, mesh_.vertexCount(), options_.frame_id,
+                     [this](const std::string& frame) { return lookupFrame(frame); }, &pending->command);
+  if (!error.empty()) {
+    ROS_WARN("%s: %s command refused: %s", command_sub_.getTopic().c_str(), actionName(command->action).c_str(),
+             error.c_str());
+    return;
+  }
+  submit(pending);
+}
+
+bool ClothNode::onCommandService(Command::Request& request, Command::Response& response) {
+  auto pending = std::make_shared<PendingCommand>();
+  pending->from_service = true;
+  const std::string error =
+      prepareCommand(request.command, mesh_.vertexCount(), options_.frame_id,
+                     [this](const std::string& frame) { return lookupFrame(frame); }, &pending->command);
+  const CommandResult result = error.empty() ? submit(pending) : CommandResult{false, error, {}};
+  response.success = result.success;
+  response.message = result.message;
+  response.vertices.assign(result.vertices.begin(), result.vertices.end());
+  if (!result.success) {
+    ROS_WARN("%s: %s refused: %s", command_service_.getService().c_str(),
+             actionName(request.command.action).c_str(), result.message.c_str());
+  }
+  return true;  // a refused command is a valid answer, not a failed call
+}
+
+bool ClothNode::onResetService(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
+  auto pending = std::make_shared<PendingCommand>();
+  pending->reset = true;
+  pending->from_service = true;
+  const CommandResult result = submit(pending);
+  response.success = result.success;
+  response.message = result.message;
+  return true;
+}
+
+// --- main thread ----------------------------------------------------------------------------------------------
+
+void ClothNode::onReconfigure(const ClothConfig& config, uint32_t /*level*/) {
+  SolverOptions options = pending_options_ ? *pending_options_ : solver_->options();
+  options.substeps = config.substeps;
+  options.iterations = config.iterations;
+  options.gravity = Vec3(config.gravity_x, config.gravity_y, config.gravity_z);
+  options.stretch_compliance = config.stretch_compliance;
+  options.shear_compliance = config.shear_compliance;
+  options.bending.spring_compliance = config.spring_compliance;
+  options.bending.bending_compliance = config.bending_compliance;
+  options.strain_damping = config.strain_damping;
+  options.deformation_damping = config.deformation_damping;
+  options.air_drag = config.air_drag;
+  pending_options_ = options;  // applied by the next tick, between two steps
+}
+
+void ClothNode::applyPending() {
+  if (pending_options_) {
+    try {
+      solver_->setOptions(*pending_options_);
+      ROS_INFO("live tuning applied: %s", describeSolverOptions(solver_->options()).c_str());
+    } catch (const std::exception& e) {
+      ROS_WARN("live tuning refused, the previous options stay: %s", e.what());
+    }
+    pending_options_.reset();
+  }
+
+  std::deque<std::shared_ptr<PendingCommand>> batch;
+  {
+    std::lock_guard<std::mutex> lock(pending_mutex_);
+    batch.swap(pending_);
+    for (const auto& pending : batch) pending->taken = true;
+  }
+  if (batch.empty()) return;
+  const FrameLookup lookup = [this](const std::string& frame) { return lookupFrame(frame); };
+  for (const auto& pending : batch) {
+    CommandResult result;
+    if (pending->reset) {
+      try {
+        commands_->reset(mesh_.positions, initial_pins_);
+        ticks_since_reset_ = 0;
+        result = CommandResult{true, "back to the initial mesh and pins, every grasp released", {}};
+      } catch (const std::exception& e) {
+        result = CommandResult{false, std::string("reset failed: ") + e.what(), {}};
+      }
+    } else {
+      result = commands_->apply(pending->command, lookup);
+      if (!pending->from_service && !result.success) {
+        ROS_WARN("%s: %s command refused: %s", command_sub_.getTopic().c_str(),
+                 actionName(pending->command.action).c_str(), result.message.c_str());
+      }
+    }
+    std::lock_guard<std::mutex> lock(pending_mutex_);
+    pending->result = std::move(result);
+    pending->done = true;
+  }
+  pending_done_.notify_all();
+}
+
+void ClothNode::updateGraspTargets(const ros::Time& now) {
+  for (Grasp& grasp : commands_->grasps()) {
+    ros::Time stamp;
+    const std::optional<Isometry3> pose = lookupFrame(grasp.follow_frame, &stamp);
+    // A static transform has stamp 0 and never goes stale.
+    const bool fresh =
+        pose && (stamp.isZero() || (now - stamp).toSec() <= options_.grasp_frame_timeout);
+    if (fresh) {
+      if (grasp.frame_lost) {
+        ROS_INFO("grasp '%s': frame '%s' is back", grasp.id.c_str(), grasp.follow_frame.c_str());
+      }
+      grasp.pose = *pose;
+      grasp.frame_lost = false;
+    } else {
+      grasp.frame_lost = true;
+      ROS_WARN_THROTTLE(2.0, "grasp '%s': no transform of frame '%s' to '%s' in the last %g s; holding its last pose",
+                        grasp.id.c_str(), grasp.follow_frame.c_str(), options_.frame_id.c_str(),
+                        options_.grasp_frame_timeout);
+    }
+    solver_->setGroupTarget(grasp.group, grasp.pose);
+  }
+}
+
+void ClothNode::onTick(const ros::TimerEvent& /*event*/) {
+  const ros::WallTime start = ros::WallTime::now();
+  const ros::Time now = ros::Time::now();
+  applyPending();
+  updateGraspTargets(now);
+  solver_->step(1.0 / options_.rate_hz);
+  ++ticks_since_reset_;
+  publishState(now);
+  const double tick_time = (ros::WallTime::now() - start).toSec();
+  last_tick_wall_time_ = tick_time;
+  monitor(tick_time);
+}
+
+void ClothNode::publishState(const ros::Time& stamp) {
+  if (state_pub_.getNumSubscribers() == 0) return;
+  const std::vector<Vec3>& positions = solver_->positions();
+  const StepMetrics& metrics = solver_->metrics();
+  state_.header.stamp = stamp;
+  for (std::size_t v = 0; v < positions.size(); ++v) {
+    state_.positions[v].x = positions[v].x();
+    state_.positions[v].y = positions[v].y();
+    state_.positions[v].z = positions[v].z();
+  }
+  const std::vector<VertexIndex> pinned = solver_->pinnedVertices();
+  state_.pinned.assign(pinned.begin(), pinned.end());
+  state_.grasp_ids.clear();
+  state_.grasp_forces.clear();
+  for (const Grasp& grasp : commands_->grasps()) {
+    state_.grasp_ids.push_back(grasp.id);
+    const Vec3 force = solver_->groupForce(grasp.group);
+    geometry_msgs::Vector3 f;
+    f.x = force.x();
+    f.y = force.y();
+    f.z = force.z();
+    state_.grasp_forces.push_back(f);
+  }
+  state_.max_stretch = metrics.max_stretch;
+  state_.degenerate_triangles = static_cast<std::uint32_t>(metrics.degenerate_triangles);
+  state_.kinetic_energy = metrics.kinetic_energy;
+  state_.step_time = last_tick_wall_time_;  // the previous tick's total; this one is still running
+  state_.sim_time = static_cast<double>(ticks_since_reset_) / options_.rate_hz;
+  state_.achieved_rate = achieved_rate_;
+  state_.real_time_factor = real_time_factor_;
+  state_pub_.publish(state_);
+}
+
+void ClothNode::onMarkerTimer(const ros::TimerEvent& /*event*/) {
+  if (markers_pub_.getNumSubscribers() == 0) return;  // filling ~200 kB of points and colours is the cost
+  markers_pub_.publish(markers_->update(solver_->positions(), solver_->pinnedVertices(),
+                                        commands_->graspedVertices(), ros::Time::now()));
+  ++marker_publishes_;
+}
+
+void ClothNode::monitor(double tick_wall_time) {
   const double period = 1.0 / options_.rate_hz;
-  const double last_duration = event.profile.last_duration.toSec();
-  if (last_duration > period) {
-    ROS_WARN_THROTTLE(kStatusPeriod,
-                      "the last tick took %.1f ms, longer than the %.1f ms period of ~rate %g Hz",
-                      1e3 * last_duration, 1e3 * period, options_.rate_hz);
+  if (tick_wall_time > period) {
+    ROS_WARN_THROTTLE(kStatusPeriod, "a tick took %.1f ms, longer than the %.1f ms period of ~rate %g Hz",
+                      1e3 * tick_wall_time, 1e3 * period, options_.rate_hz);
   }
-  ++ticks_since_status_;
-  const ros::WallTime now = ros::WallTime::now();
-  const double elapsed = (now - status_start_).toSec();
-  if (elapsed < kStatusPeriod) return;
-  if (publishes_since_status_ > 0) {
-    ROS_INFO("publishing %zu triangles at %.1f Hz to %u subscriber(s) on %s", mesh_.triangleCount(),
-             publishes_since_status_ / elapsed, markers_pub_.getNumSubscribers(),
-             markers_pub_.getTopic().c_str());
-  } else {
-    ROS_INFO("no subscribers on %s: markers not filled (timer at %.1f Hz, %zu triangles)",
-             markers_pub_.getTopic().c_str(), ticks_since_status_ / elapsed, mesh_.triangleCount());
+  ++window_ticks_;
+  ++status_ticks_;
+  sum_tick_wall_time_ += tick_wall_time;
+  max_tick_wall_time_ = std::max(max_tick_wall_time_, tick_wall_time);
+  const ros::WallTime wall_now = ros::WallTime::now();
+  const double wall_elapsed = (wall_now - window_start_wall_).toSec();
+  if (wall_elapsed >= kRateWindow) {
+    const ros::Time ros_now = ros::Time::now();
+    const double ros_elapsed = (ros_now - window_start_ros_).toSec();
+    achieved_rate_ = window_ticks_ / wall_elapsed;
+    real_time_factor_ = window_ticks_ * period / wall_elapsed;
+    // ROS time asked for ros_elapsed * rate ticks (fewer under a slow /clock); fewer than that is falling behind.
+    if (window_ticks_ < kBehindFraction * ros_elapsed * options_.rate_hz) {
+      ROS_WARN_THROTTLE(kStatusPeriod,
+                        "falling behind: %d ticks in %.2f s of ROS time instead of %.0f (%.1f Hz of %g Hz, "
+                        "real-time factor %.2f)",
+                        window_ticks_, ros_elapsed, ros_elapsed * options_.rate_hz, achieved_rate_,
+                        options_.rate_hz, real_time_factor_);
+    }
+    window_start_wall_ = wall_now;
+    window_start_ros_ = ros_now;
+    window_ticks_ = 0;
   }
-  status_start_ = now;
-  ticks_since_status_ = 0;
-  publishes_since_status_ = 0;
+  const double status_elapsed = (wall_now - status_start_).toSec();
+  if (status_elapsed < kStatusPeriod) return;
+  ROS_INFO("%.1f Hz (real-time factor %.2f), tick %.2f ms mean / %.2f ms max of %.1f ms; max stretch %.3f, "
+           "%d degenerate; markers %.1f Hz to %u subscriber(s), state to %u",
+           achieved_rate_, real_time_factor_, 1e3 * sum_tick_wall_time_ / std::max(1, status_ticks_),
+           1e3 * max_tick_wall_time_, 1e3 * period, solver_->metrics().max_stretch,
+           solver_->metrics().degenerate_triangles, marker_publishes_ / status_elapsed,
+           markers_pub_.getNumSubscribers(), state_pub_.getNumSubscribers());
+  status_start_ = wall_now;
+  status_ticks_ = 0;
+  sum_tick_wall_time_ = 0.0;
+  max_tick_wall_time_ = 0.0;
+  marker_publishes_ = 0;
 }
 
 }  // namespace sbd_cloth

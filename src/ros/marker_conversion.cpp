@@ -1,10 +1,19 @@
 #include <sbd_cloth/ros/marker_conversion.h>
 
+#include <algorithm>
+
 namespace sbd_cloth {
 namespace {
 
 /// Line width of the edge marker, m: visible but thin next to the default grid's 42 mm edges.
 constexpr double kEdgeLineWidth = 0.003;
+/// Pin and grasp spheres: this fraction of the mean rest edge length, within [kMinSphere, kMaxSphere] m.
+constexpr double kSphereEdgeFraction = 0.6;
+constexpr double kMinSphere = 0.01;
+constexpr double kMaxSphere = 0.05;
+/// Obstacle planes are drawn as square slabs of this side and thickness, m.
+constexpr double kPlaneSide = 2.0;
+constexpr double kPlaneThickness = 0.01;
 
 std_msgs::ColorRGBA rgba(float r, float g, float b, float a) {
   std_msgs::ColorRGBA color;
@@ -15,17 +24,15 @@ std_msgs::ColorRGBA rgba(float r, float g, float b, float a) {
   return color;
 }
 
-visualization_msgs::Marker makeMarker(const std::string& frame_id, const char* ns, int32_t type,
-                                      std::size_t point_count) {
+visualization_msgs::Marker makeMarker(const std::string& frame_id, const char* ns, int32_t type, int id = 0) {
   visualization_msgs::Marker marker;
   marker.header.frame_id = frame_id;
   marker.ns = ns;
-  marker.id = 0;
+  marker.id = id;
   marker.type = type;
   marker.action = visualization_msgs::Marker::ADD;
   marker.pose.orientation.w = 1.0;       // identity: points are already in frame_id
   marker.lifetime = ros::Duration(0.0);  // until replaced
-  marker.points.resize(point_count);
   return marker;
 }
 
@@ -35,61 +42,139 @@ void setPoint(const Vec3& position, geometry_msgs::Point* point) {
   point->z = position.z();
 }
 
+void setPose(const Isometry3& pose, geometry_msgs::Pose* out) {
+  setPoint(pose.translation(), &out->position);
+  const Quat q(pose.linear());
+  out->orientation.x = q.x();
+  out->orientation.y = q.y();
+  out->orientation.z = q.z();
+  out->orientation.w = q.w();
+}
+
+void fillSpheres(const std::vector<Vec3>& positions, const std::vector<VertexIndex>& vertices,
+                 visualization_msgs::Marker* marker) {
+  marker->points.resize(vertices.size());
+  for (std::size_t k = 0; k < vertices.size(); ++k) setPoint(positions[vertices[k]], &marker->points[k]);
+}
+
 }  // namespace
 
-visualization_msgs::Marker makeTriangleMarker(const std::string& frame_id, std::size_t triangle_count) {
-  visualization_msgs::Marker marker = makeMarker(
-      frame_id, kTriangleMarkerNamespace, visualization_msgs::Marker::TRIANGLE_LIST, 3 * triangle_count);
-  marker.scale.x = marker.scale.y = marker.scale.z = 1.0;  // TRIANGLE_LIST scales its points by this
-  marker.color = rgba(0.90F, 0.55F, 0.20F, 1.0F);          // warm orange, reads well on a dark background
-  return marker;
+std_msgs::ColorRGBA stretchColor(double stretch) {
+  const double t = std::clamp((stretch - 1.0) / 0.2, 0.0, 1.0);
+  // Blue (0.15, 0.35, 0.95) -> green (0.2, 0.8, 0.3) at t = 0.5 -> red (0.95, 0.15, 0.1).
+  const double u = t < 0.5 ? 2.0 * t : 2.0 * t - 1.0;
+  const float r = static_cast<float>(t < 0.5 ? 0.15 + u * 0.05 : 0.2 + u * 0.75);
+  const float g = static_cast<float>(t < 0.5 ? 0.35 + u * 0.45 : 0.8 - u * 0.65);
+  const float b = static_cast<float>(t < 0.5 ? 0.95 - u * 0.65 : 0.3 - u * 0.2);
+  return rgba(r, g, b, 1.0F);
 }
 
-visualization_msgs::Marker makeEdgeMarker(const std::string& frame_id, std::size_t edge_count) {
-  visualization_msgs::Marker marker =
-      makeMarker(frame_id, kEdgeMarkerNamespace, visualization_msgs::Marker::LINE_LIST, 2 * edge_count);
-  marker.scale.x = kEdgeLineWidth;                 // LINE_LIST: line width, m
-  marker.color = rgba(0.35F, 0.16F, 0.04F, 1.0F);  // the cloth colour, darker
-  return marker;
-}
-
-visualization_msgs::MarkerArray makeClothMarkers(const std::string& frame_id, std::size_t triangle_count,
-                                                 std::size_t edge_count) {
-  visualization_msgs::MarkerArray markers;
-  markers.markers.resize(2);
-  markers.markers[kTriangleMarker] = makeTriangleMarker(frame_id, triangle_count);
-  markers.markers[kEdgeMarker] = makeEdgeMarker(frame_id, edge_count);
-  return markers;
-}
-
-void fillTrianglePoints(const std::vector<Vec3>& positions, const std::vector<Triangle>& triangles,
-                        visualization_msgs::Marker* marker) {
-  marker->points.resize(3 * triangles.size());  // no-op (no reallocation) once sized by makeTriangleMarker
-  auto point = marker->points.begin();
-  for (const Triangle& triangle : triangles) {
-    for (VertexIndex v : triangle) setPoint(positions[v], &*point++);
+void computeVertexStretch(const std::vector<Vec3>& positions, const std::vector<Edge>& edges,
+                          const std::vector<double>& inverse_rest_lengths, std::vector<double>* stretch) {
+  stretch->assign(positions.size(), 1.0);
+  std::vector<char> seen(positions.size(), 0);
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    const double s = (positions[edges[e].a] - positions[edges[e].b]).norm() * inverse_rest_lengths[e];
+    for (const VertexIndex v : {edges[e].a, edges[e].b}) {
+      (*stretch)[v] = seen[v] ? std::max((*stretch)[v], s) : s;
+      seen[v] = 1;
+    }
   }
 }
 
-void fillEdgePoints(const std::vector<Vec3>& positions, const std::vector<Edge>& edges,
-                    visualization_msgs::Marker* marker) {
-  marker->points.resize(2 * edges.size());
-  auto point = marker->points.begin();
-  for (const Edge& edge : edges) {
-    setPoint(positions[edge.a], &*point++);
-    setPoint(positions[edge.b], &*point++);
+visualization_msgs::Marker makeObstacleMarker(const std::string& frame_id, const Obstacle& obstacle, int id) {
+  using visualization_msgs::Marker;
+  Marker marker = makeMarker(frame_id, kObstacleMarkerNamespace, Marker::CUBE, id);
+  marker.color = rgba(0.55F, 0.45F, 0.35F, 1.0F);  // wood-like, apart from the cloth's stretch colours
+  Isometry3 pose = obstacle.pose;
+  switch (obstacle.shape) {
+    case Obstacle::Shape::kPlane:
+      // Top face on the plane: the slab's centre is half a thickness below it along the normal.
+      pose.translation() -= 0.5 * kPlaneThickness * obstacle.pose.linear().col(2);
+      marker.scale.x = marker.scale.y = kPlaneSide;
+      marker.scale.z = kPlaneThickness;
+      break;
+    case Obstacle::Shape::kSphere:
+      marker.type = Marker::SPHERE;
+      marker.scale.x = marker.scale.y = marker.scale.z = 2.0 * obstacle.radius;
+      break;
+    case Obstacle::Shape::kBox:
+      marker.scale.x = 2.0 * obstacle.half_extents.x();
+      marker.scale.y = 2.0 * obstacle.half_extents.y();
+      marker.scale.z = 2.0 * obstacle.half_extents.z();
+      break;
+    case Obstacle::Shape::kCapsule:
+      marker.type = Marker::CYLINDER;
+      marker.scale.x = marker.scale.y = 2.0 * obstacle.radius;
+      marker.scale.z = 2.0 * obstacle.half_length + 2.0 * obstacle.radius;
+      break;
+  }
+  setPose(pose, &marker.pose);
+  return marker;
+}
+
+ClothMarkers::ClothMarkers(const std::string& frame_id, const ClothMesh& mesh, const MeshTopology& topology,
+                           const std::vector<Obstacle>& obstacles)
+    : triangles_(mesh.triangles), topology_(topology) {
+  using visualization_msgs::Marker;
+  for (const Edge& edge : topology.edges()) {
+    inverse_rest_lengths_.push_back(1.0 / (mesh.positions[edge.a] - mesh.positions[edge.b]).norm());
+  }
+  markers_.markers.resize(kFirstObstacleMarker);
+
+  Marker& cloth = markers_.markers[kTriangleMarker];
+  cloth = makeMarker(frame_id, kTriangleMarkerNamespace, Marker::TRIANGLE_LIST);
+  cloth.scale.x = cloth.scale.y = cloth.scale.z = 1.0;  // TRIANGLE_LIST scales its points by this
+  cloth.color = stretchColor(1.0);                      // used by rviz only when `colors` is empty
+  cloth.points.resize(6 * triangles_.size());
+  cloth.colors.resize(6 * triangles_.size());
+
+  Marker& edges = markers_.markers[kEdgeMarker];
+  edges = makeMarker(frame_id, kEdgeMarkerNamespace, Marker::LINE_LIST);
+  edges.scale.x = kEdgeLineWidth;  // LINE_LIST: line width, m
+  edges.color = rgba(0.08F, 0.08F, 0.12F, 1.0F);
+  edges.points.resize(2 * topology.edges().size());
+
+  const double diameter =
+      std::clamp(kSphereEdgeFraction * topology.meanRestEdgeLength(), kMinSphere, kMaxSphere);
+  Marker& pins = markers_.markers[kPinMarker];
+  pins = makeMarker(frame_id, kPinMarkerNamespace, Marker::SPHERE_LIST);
+  pins.scale.x = pins.scale.y = pins.scale.z = diameter;
+  pins.color = rgba(1.0F, 0.85F, 0.1F, 1.0F);  // yellow
+  Marker& grasps = markers_.markers[kGraspMarker];
+  grasps = makeMarker(frame_id, kGraspMarkerNamespace, Marker::SPHERE_LIST);
+  grasps.scale.x = grasps.scale.y = grasps.scale.z = diameter;
+  grasps.color = rgba(0.9F, 0.2F, 0.9F, 1.0F);  // magenta
+
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    markers_.markers.push_back(makeObstacleMarker(frame_id, obstacles[i], static_cast<int>(i)));
   }
 }
 
-void fillClothMarkers(const std::vector<Vec3>& positions, const std::vector<Triangle>& triangles,
-                      const std::vector<Edge>& edges, const ros::Time& stamp,
-                      visualization_msgs::MarkerArray* markers) {
-  visualization_msgs::Marker& triangle_marker = markers->markers[kTriangleMarker];
-  visualization_msgs::Marker& edge_marker = markers->markers[kEdgeMarker];
-  fillTrianglePoints(positions, triangles, &triangle_marker);
-  fillEdgePoints(positions, edges, &edge_marker);
-  triangle_marker.header.stamp = stamp;
-  edge_marker.header.stamp = stamp;
+const visualization_msgs::MarkerArray& ClothMarkers::update(const std::vector<Vec3>& positions,
+                                                            const std::vector<VertexIndex>& pinned,
+                                                            const std::vector<VertexIndex>& grasped,
+                                                            const ros::Time& stamp) {
+  computeVertexStretch(positions, topology_.edges(), inverse_rest_lengths_, &stretch_);
+  visualization_msgs::Marker& cloth = markers_.markers[kTriangleMarker];
+  std::size_t k = 0;
+  for (const Triangle& t : triangles_) {
+    for (const VertexIndex v : {t[0], t[1], t[2], t[0], t[2], t[1]}) {  // front, then back winding
+      setPoint(positions[v], &cloth.points[k]);
+      cloth.colors[k] = stretchColor(stretch_[v]);
+      ++k;
+    }
+  }
+  visualization_msgs::Marker& edges = markers_.markers[kEdgeMarker];
+  k = 0;
+  for (const Edge& edge : topology_.edges()) {
+    setPoint(positions[edge.a], &edges.points[k++]);
+    setPoint(positions[edge.b], &edges.points[k++]);
+  }
+  fillSpheres(positions, pinned, &markers_.markers[kPinMarker]);
+  fillSpheres(positions, grasped, &markers_.markers[kGraspMarker]);
+  for (visualization_msgs::Marker& marker : markers_.markers) marker.header.stamp = stamp;
+  return markers_;
 }
 
 }  // namespace sbd_cloth

@@ -1,71 +1,144 @@
-// The sbd_cloth ROS node: reads its parameters once, builds the cloth mesh and publishes it as rviz markers
-// from one fixed-rate timer. The solver is not wired in yet: onTimer() publishes positions_, which stay at
-// the rest shape; stepping will be added there.
+// The sbd_cloth ROS node: a thin scheduler around the core solver. It reads its parameters once, then one
+// ros::Timer at ~rate (ROS time, so /use_sim_time works) applies the queued commands, moves the grasps to
+// their tf frames, advances the solver by exactly 1 / ~rate and publishes ~state; a second timer at
+// ~publish_rate publishes ~markers (only while someone subscribes). The whole API (parameters, topics,
+// services, frames) is documented in the README, section "Node sbd_cloth_node".
 //
-// Private parameters (see README "Node sbd_cloth_node" and config/default.yaml):
-//   ~frame_id  string  frame of the published positions (default "world")
-//   ~rate      double  timer rate, Hz, finite and > 0 (default 60)
-//   ~mesh/*            the rest mesh, see sbd_cloth/ros/mesh_params.h
-// Published topics:
-//   ~markers   visualization_msgs/MarkerArray, not latched: the positions will change every step, and the
-//              next tick (1 / ~rate s) reaches a new subscriber anyway. Only filled and published while
-//              someone subscribes.
+// Threads: the timers and dynamic_reconfigure run in the main thread (ros::spin), so only they touch the
+// solver. The ~command topic and the ~command and ~reset services have their own callback queue and spinner
+// thread: a callback checks its command (prepareCommand(), tf lookups never block), queues it and, for the
+// services, waits (bounded, kServiceTimeout of wall time) until the next tick has applied it, so that the
+// response says what the solver actually did. A command that times out before a tick took it is dropped.
 #pragma once
 
+#include <dynamic_reconfigure/server.h>
+#include <ros/callback_queue.h>
 #include <ros/ros.h>
+#include <sbd_cloth/ClothCommand.h>
+#include <sbd_cloth/ClothConfig.h>
+#include <sbd_cloth/ClothState.h>
+#include <sbd_cloth/Command.h>
+#include <sbd_cloth/core/cloth_solver.h>
 #include <sbd_cloth/core/mesh.h>
-#include <sbd_cloth/core/topology.h>
-#include <visualization_msgs/MarkerArray.h>
+#include <sbd_cloth/ros/commands.h>
+#include <sbd_cloth/ros/marker_conversion.h>
+#include <std_srvs/Trigger.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
 
+#include <condition_variable>
+#include <deque>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace sbd_cloth {
 
-/// Node-level options (the mesh has its own reader).
+/// Node-level options (the mesh and the solver have their own readers).
 struct ClothNodeOptions {
-  std::string frame_id = "world";  ///< frame of the published positions
-  double rate_hz = 60.0;           ///< timer rate, Hz (finite, > 0)
+  std::string frame_id = "world";    ///< the cloth frame: positions, markers, obstacles, gravity
+  double rate_hz = 60.0;             ///< simulation ticks per second; each advances 1 / rate_hz s
+  double publish_rate_hz = 30.0;     ///< ~markers per second
+  double grasp_frame_timeout = 0.5;  ///< s of ROS time after which a grasp frame counts as lost
 };
 
 class ClothNode {
  public:
-  /// `nh` for future public topics (commands), `private_nh` ("~") for parameters and ~markers.
-  explicit ClothNode(ros::NodeHandle nh, ros::NodeHandle private_nh);
+  /// `nh` for the timers, `private_nh` ("~") for parameters, topics and services.
+  ClothNode(ros::NodeHandle nh, ros::NodeHandle private_nh);
+  ~ClothNode();
 
-  /// Reads every parameter, builds the mesh and logs a summary once; then advertises ~markers and starts the
-  /// timer. On any error it logs ROS_FATAL with the message and returns false before advertising anything.
+  /// Reads and validates every parameter, builds the mesh and the solver and logs a summary once; then
+  /// advertises and starts the timers. On any error it logs one ROS_FATAL line naming the key and returns
+  /// false before advertising anything.
   bool init();
 
  private:
+  /// A command or reset waiting for the next tick; the service callback waits on `done`.
+  struct PendingCommand {
+    bool reset = false;
+    PreparedCommand command;
+    bool from_service = false;
+    bool taken = false;  ///< the timer has started applying it (it can no longer be dropped)
+    bool done = false;
+    CommandResult result;
+  };
+
   /// \throw ParameterError
   ClothNodeOptions readOptions() const;
   void logSummary(const std::string& mesh_description) const;
 
-  /// The fixed-rate step: (solver step goes here) then publish positions_.
-  void onTimer(const ros::TimerEvent& event);
-  void publishMarkers(const ros::Time& stamp);
-  /// Warns when the previous tick overran its period; every kStatusPeriod logs what is being published.
-  void monitor(const ros::TimerEvent& event);
+  // --- callbacks of the command thread: check, queue, (services) wait for the result
+  void onCommandTopic(const ClothCommand::ConstPtr& command);
+  bool onCommandService(Command::Request& request, Command::Response& response);
+  bool onResetService(std_srvs::Trigger::Request& request, std_srvs::Trigger::Response& response);
+  /// Queues `pending`; for a service waits up to kServiceTimeout for the tick to apply it.
+  CommandResult submit(const std::shared_ptr<PendingCommand>& pending);
+  /// Latest pose of `frame` in the cloth frame, never blocking; nothing if tf cannot transform it.
+  std::optional<Isometry3> lookupFrame(const std::string& frame, ros::Time* stamp = nullptr) const;
+
+  // --- main thread
+  void onReconfigure(const ClothConfig& config, uint32_t level);
+  void onTick(const ros::TimerEvent& event);
+  void applyPending();
+  void updateGraspTargets(const ros::Time& now);
+  void publishState(const ros::Time& stamp);
+  void onMarkerTimer(const ros::TimerEvent& event);
+  /// Achieved rate, real-time factor, overrun and falling-behind warnings, the periodic status line.
+  void monitor(double tick_wall_time);
 
   ros::NodeHandle nh_;
   ros::NodeHandle private_nh_;
   ClothNodeOptions options_;
 
   ClothMesh mesh_;
-  std::optional<MeshTopology> topology_;
-  /// Current positions, m, in options_.frame_id; the rest positions until the solver steps them.
-  std::vector<Vec3> positions_;
+  std::vector<VertexIndex> initial_pins_;
+  std::vector<Obstacle> obstacles_;
+  std::unique_ptr<ClothSolver> solver_;
+  std::unique_ptr<ClothCommands> commands_;
+  std::unique_ptr<ClothMarkers> markers_;
+  ClothState state_;  ///< triangles and frame set once, the rest refilled per tick
 
-  visualization_msgs::MarkerArray markers_;
+  tf2_ros::Buffer tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+
   ros::Publisher markers_pub_;
-  ros::Timer timer_;
+  ros::Publisher state_pub_;
+  ros::Timer tick_timer_;
+  ros::Timer marker_timer_;
 
-  // Status line bookkeeping (wall clock, so it also works with simulated time).
+  // Live tuning (main thread): the server calls onReconfigure, which the next tick applies.
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<dynamic_reconfigure::Server<ClothConfig>> reconfigure_server_;
+  std::optional<SolverOptions> pending_options_;
+
+  // Command thread -> main thread.
+  std::mutex pending_mutex_;
+  std::condition_variable pending_done_;
+  std::deque<std::shared_ptr<PendingCommand>> pending_;
+
+  // Rate bookkeeping (main thread).
+  std::uint64_t ticks_since_reset_ = 0;
+  double last_tick_wall_time_ = 0.0;
+  double achieved_rate_ = 0.0;
+  double real_time_factor_ = 0.0;
+  ros::WallTime window_start_wall_;
+  ros::Time window_start_ros_;
+  int window_ticks_ = 0;
+  int status_ticks_ = 0;
+  double max_tick_wall_time_ = 0.0;
+  double sum_tick_wall_time_ = 0.0;
+  int marker_publishes_ = 0;
   ros::WallTime status_start_;
-  int ticks_since_status_ = 0;
-  int publishes_since_status_ = 0;
+
+  // Declared last: destroyed (stopped) first, before anything its callbacks use.
+  ros::CallbackQueue command_queue_;
+  ros::Subscriber command_sub_;
+  ros::ServiceServer command_service_;
+  ros::ServiceServer reset_service_;
+  std::unique_ptr<ros::AsyncSpinner> command_spinner_;
 };
 
 }  // namespace sbd_cloth

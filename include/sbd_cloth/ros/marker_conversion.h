@@ -1,15 +1,22 @@
-// Cloth state -> rviz markers (ROS adapter). One visualization_msgs/MarkerArray holds two markers:
-//   [kTriangleMarker] ns "cloth", id 0, TRIANGLE_LIST: 3 points per triangle, in triangle order;
-//   [kEdgeMarker]     ns "cloth_edges", id 0, LINE_LIST: 2 points per mesh edge (thin, darker), so that the
-//                     mesh structure is visible.
-// Points are positions in m in `frame_id`; the marker pose is the identity. makeClothMarkers sets every
-// fixed field once; per frame fillClothMarkers only overwrites the points (in place, no reallocation) and
-// the stamps.
+// Cloth state -> rviz markers (ROS adapter). ClothMarkers holds one visualization_msgs/MarkerArray, all in
+// `frame_id` with an identity pose unless said otherwise, points in m:
+//   [kTriangleMarker] ns "cloth", id 0, TRIANGLE_LIST: every triangle twice, as (a, b, c) then (a, c, b), so
+//                     that rviz lights both sides (6 points per triangle, in triangle order); one colour per
+//                     point from the local stretch of its vertex (stretchColor());
+//   [kEdgeMarker]     ns "cloth_edges", id 0, LINE_LIST: 2 points per mesh edge (thin, dark), the mesh structure;
+//   [kPinMarker]      ns "pins", id 0, SPHERE_LIST: one sphere per pinned vertex;
+//   [kGraspMarker]    ns "grasps", id 0, SPHERE_LIST: one sphere per grasped vertex;
+//   [kFirstObstacleMarker + i] ns "obstacles", id i: obstacle i (plane: a 2 m x 2 m slab 1 cm thick whose top
+//                     face is the plane; sphere; box; capsule: its cylinder, caps not drawn), at its pose.
+// The constructor sets every fixed field once; update() overwrites points, colours and stamps in place.
 #pragma once
 
 #include <ros/time.h>
+#include <sbd_cloth/core/mesh.h>
+#include <sbd_cloth/core/obstacles.h>
 #include <sbd_cloth/core/topology.h>
 #include <sbd_cloth/core/types.h>
+#include <std_msgs/ColorRGBA.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include <string>
@@ -19,34 +26,48 @@ namespace sbd_cloth {
 
 constexpr char kTriangleMarkerNamespace[] = "cloth";
 constexpr char kEdgeMarkerNamespace[] = "cloth_edges";
+constexpr char kPinMarkerNamespace[] = "pins";
+constexpr char kGraspMarkerNamespace[] = "grasps";
+constexpr char kObstacleMarkerNamespace[] = "obstacles";
 
-/// Positions of the two markers in the array made by makeClothMarkers.
+/// Positions of the markers in ClothMarkers::markers().
 constexpr std::size_t kTriangleMarker = 0;
 constexpr std::size_t kEdgeMarker = 1;
+constexpr std::size_t kPinMarker = 2;
+constexpr std::size_t kGraspMarker = 3;
+constexpr std::size_t kFirstObstacleMarker = 4;
 
-/// TRIANGLE_LIST with fixed fields set and 3 * triangle_count (zero) points.
-visualization_msgs::Marker makeTriangleMarker(const std::string& frame_id, std::size_t triangle_count);
+/// Stretch colour legend: blue at a local stretch <= 1.0 (rest length or compressed), green at 1.1, red at
+/// >= 1.2, linear in between; opaque.
+std_msgs::ColorRGBA stretchColor(double stretch);
 
-/// LINE_LIST with fixed fields set and 2 * edge_count (zero) points.
-visualization_msgs::Marker makeEdgeMarker(const std::string& frame_id, std::size_t edge_count);
+/// Local stretch of every vertex: the largest current / rest length of its edges (1 without edges).
+/// `inverse_rest_lengths` has one entry per edge.
+void computeVertexStretch(const std::vector<Vec3>& positions, const std::vector<Edge>& edges,
+                          const std::vector<double>& inverse_rest_lengths, std::vector<double>* stretch);
 
-/// Both markers, at kTriangleMarker and kEdgeMarker.
-visualization_msgs::MarkerArray makeClothMarkers(const std::string& frame_id, std::size_t triangle_count,
-                                                 std::size_t edge_count);
+/// A marker for one obstacle (ns "obstacles", id `id`).
+visualization_msgs::Marker makeObstacleMarker(const std::string& frame_id, const Obstacle& obstacle, int id);
 
-/// Overwrites marker->points with the corners of every triangle (resized if needed; in place when the marker
-/// came from makeTriangleMarker with the same count). Every index must be valid for `positions`: the core's
-/// loaders guarantee it, so it is not rechecked per frame.
-void fillTrianglePoints(const std::vector<Vec3>& positions, const std::vector<Triangle>& triangles,
-                        visualization_msgs::Marker* marker);
+class ClothMarkers {
+ public:
+  /// `topology` must be that of `mesh` and outlive this object.
+  ClothMarkers(const std::string& frame_id, const ClothMesh& mesh, const MeshTopology& topology,
+               const std::vector<Obstacle>& obstacles);
 
-/// Overwrites marker->points with the end points of every edge (same preconditions).
-void fillEdgePoints(const std::vector<Vec3>& positions, const std::vector<Edge>& edges,
-                    visualization_msgs::Marker* marker);
+  /// Refills the cloth, edge, pin and grasp markers from the current state and stamps every marker.
+  const visualization_msgs::MarkerArray& update(const std::vector<Vec3>& positions,
+                                                const std::vector<VertexIndex>& pinned,
+                                                const std::vector<VertexIndex>& grasped, const ros::Time& stamp);
 
-/// Per frame: both point lists and header.stamp of both markers.
-void fillClothMarkers(const std::vector<Vec3>& positions, const std::vector<Triangle>& triangles,
-                      const std::vector<Edge>& edges, const ros::Time& stamp,
-                      visualization_msgs::MarkerArray* markers);
+  const visualization_msgs::MarkerArray& markers() const { return markers_; }
+
+ private:
+  std::vector<Triangle> triangles_;
+  const MeshTopology& topology_;
+  std::vector<double> inverse_rest_lengths_;
+  std::vector<double> stretch_;  // scratch, one per vertex
+  visualization_msgs::MarkerArray markers_;
+};
 
 }  // namespace sbd_cloth
