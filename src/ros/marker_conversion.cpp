@@ -53,6 +53,8 @@ void setPose(const Isometry3& pose, geometry_msgs::Pose* out) {
 
 void fillSpheres(const std::vector<Vec3>& positions, const std::vector<VertexIndex>& vertices,
                  visualization_msgs::Marker* marker) {
+  // rviz refuses a SPHERE_LIST without points: an empty list deletes the marker instead.
+  marker->action = vertices.empty() ? visualization_msgs::Marker::DELETE : visualization_msgs::Marker::ADD;
   marker->points.resize(vertices.size());
   for (std::size_t k = 0; k < vertices.size(); ++k) setPoint(positions[vertices[k]], &marker->points[k]);
 }
