@@ -108,6 +108,7 @@ bool ClothNode::init() {
   reconfigure_server_->updateConfig(config);  // start from the start-up parameters, not the .cfg defaults
   reconfigure_server_->setCallback(
       [this](const ClothConfig& c, uint32_t level) { onReconfigure(c, level); });
+  pending_options_.reset();  // setCallback's immediate call repeats the start-up values: nothing to apply
 
   status_start_ = window_start_wall_ = ros::WallTime::now();
   window_start_ros_ = ros::Time::now();
