@@ -119,6 +119,17 @@ if(CATKIN_ENABLE_TESTING)
   # Every parameter error message, against a real parameter server (no node started).
   add_rostest_gtest(test_mesh_params test/ros/mesh_params.test test/ros/test_mesh_params.cpp)
   target_link_libraries(test_mesh_params sbd_cloth_ros)
+  # The running node: rates and counts, commands and their error texts, reset, grasps following a tf frame.
+  add_rostest_gtest(test_node test/ros/node_commands.test test/ros/test_node.cpp)
+  target_include_directories(test_node PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(test_node ${catkin_LIBRARIES})
+  add_dependencies(test_node sbd_cloth_node ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+  add_rostest(test/ros/node_rates.test DEPENDENCIES test_node sbd_cloth_node)
+  add_rostest(test/ros/node_grasp.test DEPENDENCIES test_node sbd_cloth_node)
+  # Command checks, selection and application without ROS communication (no master).
+  catkin_add_gtest(test_commands test/ros/test_commands.cpp)
+  target_link_libraries(test_commands sbd_cloth_ros ${GTEST_MAIN_LIBRARIES})
+  target_compile_options(test_commands PRIVATE ${SBD_CLOTH_WARNINGS})
   # Broken configs: the node binary must exit non-zero with the error text and publish nothing.
   add_rostest(test/ros/broken_mesh.test DEPENDENCIES sbd_cloth_node)
 endif()

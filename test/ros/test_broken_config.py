@@ -81,6 +81,41 @@ class BrokenConfigTest(unittest.TestCase):
     def test_negative_rate(self):
         self.run_refused('broken_rate', '/broken_rate/rate: expected a finite number > 0 (Hz), got -5')
 
+    def test_zero_substeps(self):
+        self.run_refused('broken_substeps', '/broken_substeps/solver/substeps: expected >= 1, got 0')
+
+    def test_unknown_bending_model(self):
+        self.run_refused('broken_model', "/broken_model/bending/model: expected one of 'none', 'crossover', "
+                                         "'dihedral', 'isometric', 'adaptive', 'lod', got the string 'springy'")
+
+    def test_negative_compliance(self):
+        self.run_refused('broken_compliance',
+                         '/broken_compliance/material/stretch_compliance: expected >= 0 m/N, got -1')
+
+    def test_damping_not_a_number(self):
+        self.run_refused('broken_damping',
+                         "/broken_damping/damping/strain: expected a number (>= 0, in s), got the string 'soft'")
+
+    def test_tight_level_below_loose_level(self):
+        self.run_refused('broken_tight_level', '/broken_tight_level/bending/tight_level: expected greater than '
+                                               'bending/loose_level (3), got 2')
+
+    def test_negative_sphere_radius(self):
+        self.run_refused('broken_obstacle',
+                         '/broken_obstacle/obstacles[1]/radius: expected a finite number > 0 m, got -0.1')
+
+    def test_unknown_obstacle_type(self):
+        self.run_refused('broken_obstacle_type', "/broken_obstacle_type/obstacles[0]/type: expected one of "
+                                                 "'plane', 'sphere', 'box', 'capsule', got the string 'cone'")
+
+    def test_pin_out_of_range(self):
+        self.run_refused('broken_pins', '/broken_pins/pins: expected vertex indices in 0..399, but element 1 is '
+                                        '700 (the cloth has 400 vertices)')
+
+    def test_zero_publish_rate(self):
+        self.run_refused('broken_publish_rate',
+                         '/broken_publish_rate/publish_rate: expected a finite number > 0 (Hz), got 0')
+
 
 if __name__ == '__main__':
     rospy.init_node('test_broken_config')

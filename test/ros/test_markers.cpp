@@ -4,7 +4,9 @@
 //   ~topic                    marker topic (default /sbd_cloth/markers)
 //   ~timeout                  s to wait for the first message (default 10)
 //   ~expected_frame           frame_id of both markers
-//   ~expected_triangles       triangle count: the TRIANGLE_LIST has 3 points per triangle
+//   ~expected_markers         markers in the array (default 4: cloth, cloth_edges, pins, grasps; plus one per
+//                             obstacle)
+//   ~expected_triangles       triangle count: the TRIANGLE_LIST has 6 points per triangle (both windings)
 //   ~expected_edges           edge count: the LINE_LIST has 2 points per edge
 //   ~expected_first_triangle  optional, 9 numbers: the three corners of the first triangle, m
 //   ~expected_min, ~expected_max  optional, 3 numbers each: the bounding box of all points, m
@@ -26,6 +28,7 @@ class MarkersTest : public ::testing::Test {
     ros::NodeHandle private_nh("~");
     private_nh.param<std::string>("topic", topic_, "/sbd_cloth/markers");
     private_nh.param("timeout", timeout_, 10.0);
+    private_nh.param("expected_markers", expected_markers_, 4);
     ASSERT_TRUE(private_nh.getParam("expected_frame", expected_frame_))
         << "set ~expected_frame in the .test file";
     ASSERT_TRUE(private_nh.getParam("expected_triangles", expected_triangles_));
@@ -82,6 +85,7 @@ class MarkersTest : public ::testing::Test {
   std::string topic_;
   double timeout_ = 10.0;
   std::string expected_frame_;
+  int expected_markers_ = 4;
   int expected_triangles_ = 0;
   int expected_edges_ = 0;
   std::vector<double> expected_first_triangle_;
@@ -92,7 +96,7 @@ class MarkersTest : public ::testing::Test {
 TEST_F(MarkersTest, TriangleListHasEveryTriangle) {
   ASSERT_TRUE(waitForMessages(1)) << "no MarkerArray on " << topic_ << " within " << timeout_ << " s";
   const visualization_msgs::MarkerArray& array = received_.front();
-  EXPECT_EQ(array.markers.size(), 2u);
+  EXPECT_EQ(array.markers.size(), static_cast<std::size_t>(expected_markers_));
   const visualization_msgs::Marker* cloth = find(array, "cloth");
   ASSERT_NE(cloth, nullptr) << "no marker in namespace 'cloth'";
   EXPECT_EQ(cloth->type, visualization_msgs::Marker::TRIANGLE_LIST);
@@ -104,8 +108,16 @@ TEST_F(MarkersTest, TriangleListHasEveryTriangle) {
   EXPECT_EQ(cloth->scale.z, 1.0);
   EXPECT_GT(cloth->color.a, 0.0F);
   expectIdentityPose(*cloth);
-  ASSERT_EQ(cloth->points.size(), 3u * expected_triangles_);
+  ASSERT_EQ(cloth->points.size(), 6u * expected_triangles_);
+  EXPECT_EQ(cloth->colors.size(), cloth->points.size()) << "one stretch colour per point";
   expectFinite(*cloth);
+  // The second half of each triangle's six points is the same triangle with the opposite winding.
+  for (std::size_t t = 0; t < static_cast<std::size_t>(expected_triangles_); ++t) {
+    const auto& p = cloth->points;
+    ASSERT_EQ(p[6 * t + 3], p[6 * t + 0]) << "triangle " << t;
+    ASSERT_EQ(p[6 * t + 4], p[6 * t + 2]) << "triangle " << t;
+    ASSERT_EQ(p[6 * t + 5], p[6 * t + 1]) << "triangle " << t;
+  }
 }
 
 TEST_F(MarkersTest, FirstTriangleIsAtTheExpectedPositions) {

@@ -11,3 +11,6 @@ mesh:
   origin: [1.0, 2.0, 3.0]
   # xz: hanging, second axis pointing down (-z), so vertex (i, j) = origin + (0.2 i, 0, -0.2 j).
   plane: xz
+solver:
+  # No gravity: the cloth stays at its rest shape, which the marker expectations are computed from.
+  gravity: [0.0, 0.0, 0.0]

@@ -13,3 +13,6 @@ mesh:
   triangles: [0, 1, 2,  0, 2, 3]
   # u, v per vertex (optional; rescaled so the material area equals the 3D area).
   uvs: [0.0, 0.0,  1.0, 0.0,  1.0, 1.0,  0.0, 1.0]
+solver:
+  # No gravity: the cloth stays at its rest shape, which the marker expectations are computed from.
+  gravity: [0.0, 0.0, 0.0]

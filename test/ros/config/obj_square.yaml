@@ -8,3 +8,6 @@ mesh:
   scale: 0.5
   # Shift applied after scaling, m (default [0, 0, 0]).
   origin: [0.0, 0.0, 1.0]
+solver:
+  # No gravity: the cloth stays at its rest shape, which the marker expectations are computed from.
+  gravity: [0.0, 0.0, 0.0]
