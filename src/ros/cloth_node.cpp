@@ -81,7 +81,8 @@ bool ClothNode::init() {
   commands_ = std::make_unique<ClothCommands>(solver_.get(), options_.frame_id);
   markers_ = std::make_unique<ClothMarkers>(options_.frame_id, mesh_, solver_->topology(), obstacles_);
   state_.header.frame_id = options_.frame_id;
-  for (const Triangle& t : mesh_.triangles) state_.triangles.insert(state_.triangles.end(), t.begin(), t.end());
+  for (const Triangle& t : mesh_.triangles)
+    state_.triangles.insert(state_.triangles.end(), t.begin(), t.end());
   state_.positions.resize(mesh_.vertexCount());
   logSummary(mesh_description);
 
@@ -106,14 +107,14 @@ bool ClothNode::init() {
   config.deformation_damping = solver_options.deformation_damping;
   config.air_drag = solver_options.air_drag;
   reconfigure_server_->updateConfig(config);  // start from the start-up parameters, not the .cfg defaults
-  reconfigure_server_->setCallback(
-      [this](const ClothConfig& c, uint32_t level) { onReconfigure(c, level); });
+  reconfigure_server_->setCallback([this](const ClothConfig& c, uint32_t level) { onReconfigure(c, level); });
   pending_options_.reset();  // setCallback's immediate call repeats the start-up values: nothing to apply
 
   status_start_ = window_start_wall_ = ros::WallTime::now();
   window_start_ros_ = ros::Time::now();
   tick_timer_ = nh_.createTimer(ros::Duration(1.0 / options_.rate_hz), &ClothNode::onTick, this);
-  marker_timer_ = nh_.createTimer(ros::Duration(1.0 / options_.publish_rate_hz), &ClothNode::onMarkerTimer, this);
+  marker_timer_ =
+      nh_.createTimer(ros::Duration(1.0 / options_.publish_rate_hz), &ClothNode::onMarkerTimer, this);
 
   ros::NodeHandle command_nh(private_nh_);
   command_nh.setCallbackQueue(&command_queue_);
@@ -140,11 +141,13 @@ void ClothNode::logSummary(const std::string& mesh_description) const {
                                  << " vertices held), " << obstacles_.size() << " obstacle(s)"
                                  << "\n  frame '" << options_.frame_id << "', " << options_.rate_hz
                                  << " Hz ticks of " << 1e3 / options_.rate_hz << " ms, markers at "
-                                 << options_.publish_rate_hz << " Hz on " << private_nh_.resolveName("markers")
-                                 << ", state on " << private_nh_.resolveName("state"));
+                                 << options_.publish_rate_hz << " Hz on "
+                                 << private_nh_.resolveName("markers") << ", state on "
+                                 << private_nh_.resolveName("state"));
 }
 
-// --- command thread -------------------------------------------------------------------------------------------
+// --- command thread
+// -------------------------------------------------------------------------------------------
 
 std::optional<Isometry3> ClothNode::lookupFrame(const std::string& frame, ros::Time* stamp) const {
   if (frame == options_.frame_id) {
@@ -191,12 +194,12 @@ CommandResult ClothNode::submit(const std::shared_ptr<PendingCommand>& pending) 
 
 void ClothNode::onCommandTopic(const ClothCommand::ConstPtr& command) {
   auto pending = std::make_shared<PendingCommand>();
-  const std::string error =
-      prepareCommand(*command, mesh_.vertexCount(), options_.frame_id,
-                     [this](const std::string& frame) { return lookupFrame(frame); }, &pending->command);
+  const std::string error = prepareCommand(
+      *command, mesh_.vertexCount(), options_.frame_id,
+      [this](const std::string& frame) { return lookupFrame(frame); }, &pending->command);
   if (!error.empty()) {
-    ROS_WARN("%s: %s command refused: %s", command_sub_.getTopic().c_str(), actionName(command->action).c_str(),
-             error.c_str());
+    ROS_WARN("%s: %s command refused: %s", command_sub_.getTopic().c_str(),
+             actionName(command->action).c_str(), error.c_str());
     return;
   }
   submit(pending);
@@ -205,9 +208,9 @@ void ClothNode::onCommandTopic(const ClothCommand::ConstPtr& command) {
 bool ClothNode::onCommandService(Command::Request& request, Command::Response& response) {
   auto pending = std::make_shared<PendingCommand>();
   pending->from_service = true;
-  const std::string error =
-      prepareCommand(request.command, mesh_.vertexCount(), options_.frame_id,
-                     [this](const std::string& frame) { return lookupFrame(frame); }, &pending->command);
+  const std::string error = prepareCommand(
+      request.command, mesh_.vertexCount(), options_.frame_id,
+      [this](const std::string& frame) { return lookupFrame(frame); }, &pending->command);
   const CommandResult result = error.empty() ? submit(pending) : CommandResult{false, error, {}};
   response.success = result.success;
   response.message = result.message;
@@ -229,7 +232,8 @@ bool ClothNode::onResetService(std_srvs::Trigger::Request&, std_srvs::Trigger::R
   return true;
 }
 
-// --- main thread ----------------------------------------------------------------------------------------------
+// --- main thread
+// ----------------------------------------------------------------------------------------------
 
 void ClothNode::onReconfigure(const ClothConfig& config, uint32_t /*level*/) {
   SolverOptions options = pending_options_ ? *pending_options_ : solver_->options();
@@ -294,8 +298,7 @@ void ClothNode::updateGraspTargets(const ros::Time& now) {
     ros::Time stamp;
     const std::optional<Isometry3> pose = lookupFrame(grasp.follow_frame, &stamp);
     // A static transform has stamp 0 and never goes stale.
-    const bool fresh =
-        pose && (stamp.isZero() || (now - stamp).toSec() <= options_.grasp_frame_timeout);
+    const bool fresh = pose && (stamp.isZero() || (now - stamp).toSec() <= options_.grasp_frame_timeout);
     if (fresh) {
       if (grasp.frame_lost) {
         ROS_INFO("grasp '%s': frame '%s' is back", grasp.id.c_str(), grasp.follow_frame.c_str());
@@ -304,9 +307,10 @@ void ClothNode::updateGraspTargets(const ros::Time& now) {
       grasp.frame_lost = false;
     } else {
       grasp.frame_lost = true;
-      ROS_WARN_THROTTLE(2.0, "grasp '%s': no transform of frame '%s' to '%s' in the last %g s; holding its last pose",
-                        grasp.id.c_str(), grasp.follow_frame.c_str(), options_.frame_id.c_str(),
-                        options_.grasp_frame_timeout);
+      ROS_WARN_THROTTLE(
+          2.0, "grasp '%s': no transform of frame '%s' to '%s' in the last %g s; holding its last pose",
+          grasp.id.c_str(), grasp.follow_frame.c_str(), options_.frame_id.c_str(),
+          options_.grasp_frame_timeout);
     }
     solver_->setGroupTarget(grasp.group, grasp.pose);
   }
@@ -382,7 +386,8 @@ void ClothNode::monitor(double tick_wall_time) {
     const double ros_elapsed = (ros_now - window_start_ros_).toSec();
     achieved_rate_ = window_ticks_ / wall_elapsed;
     real_time_factor_ = window_ticks_ * period / wall_elapsed;
-    // ROS time asked for ros_elapsed * rate ticks (fewer under a slow /clock); fewer than that is falling behind.
+    // ROS time asked for ros_elapsed * rate ticks (fewer under a slow /clock); fewer than that is falling
+    // behind.
     if (window_ticks_ < kBehindFraction * ros_elapsed * options_.rate_hz) {
       ROS_WARN_THROTTLE(kStatusPeriod,
                         "falling behind: %d ticks in %.2f s of ROS time instead of %.0f (%.1f Hz of %g Hz, "
@@ -396,12 +401,13 @@ void ClothNode::monitor(double tick_wall_time) {
   }
   const double status_elapsed = (wall_now - status_start_).toSec();
   if (status_elapsed < kStatusPeriod) return;
-  ROS_INFO("%.1f Hz (real-time factor %.2f), tick %.2f ms mean / %.2f ms max of %.1f ms; max stretch %.3f, "
-           "%d degenerate; markers %.1f Hz to %u subscriber(s), state to %u",
-           achieved_rate_, real_time_factor_, 1e3 * sum_tick_wall_time_ / std::max(1, status_ticks_),
-           1e3 * max_tick_wall_time_, 1e3 * period, solver_->metrics().max_stretch,
-           solver_->metrics().degenerate_triangles, marker_publishes_ / status_elapsed,
-           markers_pub_.getNumSubscribers(), state_pub_.getNumSubscribers());
+  ROS_INFO(
+      "%.1f Hz (real-time factor %.2f), tick %.2f ms mean / %.2f ms max of %.1f ms; max stretch %.3f, "
+      "%d degenerate; markers %.1f Hz to %u subscriber(s), state to %u",
+      achieved_rate_, real_time_factor_, 1e3 * sum_tick_wall_time_ / std::max(1, status_ticks_),
+      1e3 * max_tick_wall_time_, 1e3 * period, solver_->metrics().max_stretch,
+      solver_->metrics().degenerate_triangles, marker_publishes_ / status_elapsed,
+      markers_pub_.getNumSubscribers(), state_pub_.getNumSubscribers());
   status_start_ = wall_now;
   status_ticks_ = 0;
   sum_tick_wall_time_ = 0.0;

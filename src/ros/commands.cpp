@@ -60,8 +60,9 @@ std::string actionName(std::uint8_t action) {
   }
 }
 
-std::string prepareCommand(const ClothCommand& command, std::size_t vertex_count, const std::string& cloth_frame,
-                           const FrameLookup& lookup, PreparedCommand* prepared) {
+std::string prepareCommand(const ClothCommand& command, std::size_t vertex_count,
+                           const std::string& cloth_frame, const FrameLookup& lookup,
+                           PreparedCommand* prepared) {
   *prepared = PreparedCommand();
   const std::uint8_t action = command.action;
   if (action < ClothCommand::PIN || action > ClothCommand::RELEASE) {
@@ -94,7 +95,8 @@ std::string prepareCommand(const ClothCommand& command, std::size_t vertex_count
     if (!point.allFinite()) return "point " + formatVec(point) + " is not finite";
     if (!std::isfinite(command.radius)) return "radius " + number(command.radius) + " is not finite";
     if (command.radius < 0.0) {
-      return "radius " + number(command.radius) + " is negative: expected >= 0 m (0 = the vertex nearest to point)";
+      return "radius " + number(command.radius) +
+             " is negative: expected >= 0 m (0 = the vertex nearest to point)";
     }
     prepared->radius = command.radius;
     const std::string& frame = command.header.frame_id;
@@ -103,14 +105,15 @@ std::string prepareCommand(const ClothCommand& command, std::size_t vertex_count
     } else {
       const std::optional<Isometry3> pose = lookup(frame);
       if (!pose) {
-        return "header.frame_id '" + frame + "' cannot be transformed to the cloth frame '" + cloth_frame + "'";
+        return "header.frame_id '" + frame + "' cannot be transformed to the cloth frame '" + cloth_frame +
+               "'";
       }
       prepared->point = *pose * point;
     }
   }
   if (action == ClothCommand::GRASP && command.follow_frame != cloth_frame && !lookup(command.follow_frame)) {
-    return "unknown follow_frame '" + command.follow_frame + "': tf cannot transform it to the cloth frame '" +
-           cloth_frame + "'";
+    return "unknown follow_frame '" + command.follow_frame +
+           "': tf cannot transform it to the cloth frame '" + cloth_frame + "'";
   }
   return "";
 }
@@ -127,7 +130,8 @@ std::vector<VertexIndex> selectVertices(const PreparedCommand& command, const st
   if (command.radius > 0.0) {
     const double r2 = command.radius * command.radius;
     for (std::size_t v = 0; v < positions.size(); ++v) {
-      if ((positions[v] - command.point).squaredNorm() <= r2) selection.push_back(static_cast<VertexIndex>(v));
+      if ((positions[v] - command.point).squaredNorm() <= r2)
+        selection.push_back(static_cast<VertexIndex>(v));
     }
   } else {
     double best = std::numeric_limits<double>::infinity();
@@ -172,12 +176,14 @@ CommandResult ClothCommands::apply(const PreparedCommand& command, const FrameLo
   if (command.action == ClothCommand::GRASP) {
     for (const Grasp& grasp : grasps_) {
       if (grasp.id == command.grasp_id) {
-        return failure("grasp_id '" + command.grasp_id + "' is already in use; RELEASE it first or choose another name");
+        return failure("grasp_id '" + command.grasp_id +
+                       "' is already in use; RELEASE it first or choose another name");
       }
     }
   }
   std::string error;
-  const std::vector<VertexIndex> selection = selectVertices(command, solver_->positions(), cloth_frame_, &error);
+  const std::vector<VertexIndex> selection =
+      selectVertices(command, solver_->positions(), cloth_frame_, &error);
   if (!error.empty()) return failure(error);
   switch (command.action) {
     case ClothCommand::PIN:
@@ -195,7 +201,8 @@ CommandResult ClothCommands::apply(const PreparedCommand& command, const FrameLo
 CommandResult ClothCommands::pin(const std::vector<VertexIndex>& selection) {
   for (const VertexIndex v : selection) {
     if (const Grasp* holder = holderOf(v)) {
-      return failure("vertex " + std::to_string(v) + " is held by grasp '" + holder->id + "'; RELEASE it before PIN");
+      return failure("vertex " + std::to_string(v) + " is held by grasp '" + holder->id +
+                     "'; RELEASE it before PIN");
     }
   }
   const std::vector<VertexIndex> before = solver_->pinnedVertices();
@@ -245,9 +252,9 @@ CommandResult ClothCommands::grasp(const PreparedCommand& command, const std::ve
       return failure("vertex " + std::to_string(v) + " is already held by grasp '" + holder->id + "'");
     }
   }
-  const std::optional<Isometry3> pose =
-      command.follow_frame == cloth_frame_ ? std::optional<Isometry3>(Isometry3::Identity())
-                                           : lookup(command.follow_frame);
+  const std::optional<Isometry3> pose = command.follow_frame == cloth_frame_
+                                            ? std::optional<Isometry3>(Isometry3::Identity())
+                                            : lookup(command.follow_frame);
   if (!pose) {
     return failure("unknown follow_frame '" + command.follow_frame +
                    "': tf cannot transform it to the cloth frame '" + cloth_frame_ + "'");
@@ -263,8 +270,8 @@ CommandResult ClothCommands::grasp(const PreparedCommand& command, const std::ve
   grasp.pose = *pose;
   grasps_.push_back(grasp);
   std::vector<VertexIndex> held = solver_->groupVertices(grasp.group);
-  const std::string message = "grasp '" + grasp.id + "' holds " + vertexCount(held.size()) +
-                              ", following '" + grasp.follow_frame + "'";
+  const std::string message = "grasp '" + grasp.id + "' holds " + vertexCount(held.size()) + ", following '" +
+                              grasp.follow_frame + "'";
   return success(message, std::move(held));
 }
 

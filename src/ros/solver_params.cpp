@@ -62,7 +62,8 @@ Vec3 vectorField(XmlRpcValue& map, const std::string& prefix, const std::string&
   const XmlRpcValue& value = map[field];
   const std::string expected = "a list of 3 numbers " + meaning;
   if (value.getType() != XmlRpcValue::TypeArray || value.size() != 3) {
-    throw ParameterError(fieldKey(prefix, field) + ": expected " + expected + ", got " + describeValue(value));
+    throw ParameterError(fieldKey(prefix, field) + ": expected " + expected + ", got " +
+                         describeValue(value));
   }
   Vec3 result;
   for (int i = 0; i < 3; ++i) {
@@ -132,8 +133,8 @@ Obstacle parseObstacle(XmlRpcValue& map, const std::string& prefix) {
     if (std::find(allowed.begin(), allowed.end(), it->first) == allowed.end()) {
       std::string list;
       for (const std::string& name : allowed) list += (list.empty() ? "" : ", ") + name;
-      throw ParameterError(fieldKey(prefix, it->first) + ": not a field of a " + type + " (its fields: " + list +
-                           ")");
+      throw ParameterError(fieldKey(prefix, it->first) + ": not a field of a " + type +
+                           " (its fields: " + list + ")");
     }
   }
   const double default_friction = 0.5;
@@ -145,15 +146,19 @@ Obstacle parseObstacle(XmlRpcValue& map, const std::string& prefix) {
     const Vec3 point = vectorField(map, prefix, "point", Vec3::Zero(), "[x, y, z] in m");
     const Vec3 normal = vectorField(map, prefix, "normal", Vec3::UnitZ(), "[x, y, z], not zero");
     if (normal.norm() < 1e-12) {
-      throw ParameterError(fieldKey(prefix, "normal") + ": expected a non-zero vector, got " + formatVec(normal));
+      throw ParameterError(fieldKey(prefix, "normal") + ": expected a non-zero vector, got " +
+                           formatVec(normal));
     }
     obstacle = Obstacle::plane(point, normal, friction);
   } else if (type == "sphere") {
-    obstacle = Obstacle::sphere(center, boundedField(map, prefix, "radius", 0.0, true, "m", nullptr), friction);
+    obstacle =
+        Obstacle::sphere(center, boundedField(map, prefix, "radius", 0.0, true, "m", nullptr), friction);
   } else if (type == "box") {
-    const Vec3 half_extents = vectorField(map, prefix, "half_extents", Vec3::Zero(), "[x, y, z] in m, each > 0");
+    const Vec3 half_extents =
+        vectorField(map, prefix, "half_extents", Vec3::Zero(), "[x, y, z] in m, each > 0");
     if (!map.hasMember("half_extents") || !(half_extents.array() > 0.0).all()) {
-      throw ParameterError(fieldKey(prefix, "half_extents") + ": expected a list of 3 numbers > 0 in m, got " +
+      throw ParameterError(fieldKey(prefix, "half_extents") +
+                           ": expected a list of 3 numbers > 0 in m, got " +
                            (map.hasMember("half_extents") ? describeValue(map["half_extents"]) : "nothing"));
     }
     obstacle = Obstacle::box(poseFromCenterRpy(center, rpy), half_extents, friction);
@@ -200,9 +205,8 @@ SolverOptions loadSolverOptions(const ros::NodeHandle& nh) {
   SolverOptions o;
   o.substeps = readInt(nh, "solver/substeps", o.substeps, "(substeps per tick, >= 1)");
   o.iterations = readInt(nh, "solver/iterations", o.iterations, "(iterations per substep, >= 1)");
-  const std::vector<double> gravity = readDoubleList(nh, "solver/gravity", 3,
-                                                     {o.gravity.x(), o.gravity.y(), o.gravity.z()},
-                                                     "[x, y, z] in m/s^2");
+  const std::vector<double> gravity = readDoubleList(
+      nh, "solver/gravity", 3, {o.gravity.x(), o.gravity.y(), o.gravity.z()}, "[x, y, z] in m/s^2");
   o.gravity = Vec3(gravity[0], gravity[1], gravity[2]);
   o.areal_density = readDouble(nh, "material/areal_density", o.areal_density, "(> 0, in kg/m^2)");
   o.stretch_compliance =

@@ -46,8 +46,10 @@ std::string prepare(const ClothCommand& c, const FakeTf& tf, PreparedCommand* pr
 TEST(PrepareCommand, RefusesEachBadFieldWithItsMessage) {
   FakeTf tf;
   tf.frames["gripper"] = translation(0, 0, 1);
-  EXPECT_EQ(prepare(command(0), tf), "unknown action 0: expected 1 (PIN), 2 (UNPIN), 3 (GRASP) or 4 (RELEASE)");
-  EXPECT_EQ(prepare(command(5), tf), "unknown action 5: expected 1 (PIN), 2 (UNPIN), 3 (GRASP) or 4 (RELEASE)");
+  EXPECT_EQ(prepare(command(0), tf),
+            "unknown action 0: expected 1 (PIN), 2 (UNPIN), 3 (GRASP) or 4 (RELEASE)");
+  EXPECT_EQ(prepare(command(5), tf),
+            "unknown action 5: expected 1 (PIN), 2 (UNPIN), 3 (GRASP) or 4 (RELEASE)");
   EXPECT_EQ(prepare(command(ClothCommand::PIN, {1, 9}), tf),
             "vertex index 9 is out of range: the cloth has 9 vertices (0..8)");
   EXPECT_EQ(prepare(command(ClothCommand::UNPIN, {-3}), tf),
@@ -69,7 +71,8 @@ TEST(PrepareCommand, RefusesEachBadFieldWithItsMessage) {
   grasp.grasp_id = "g";
   EXPECT_EQ(prepare(grasp, tf), "GRASP needs a follow_frame (the tf frame the grasped vertices follow)");
   grasp.follow_frame = "nowhere";
-  EXPECT_EQ(prepare(grasp, tf), "unknown follow_frame 'nowhere': tf cannot transform it to the cloth frame 'world'");
+  EXPECT_EQ(prepare(grasp, tf),
+            "unknown follow_frame 'nowhere': tf cannot transform it to the cloth frame 'world'");
   grasp.follow_frame = "gripper";
   EXPECT_EQ(prepare(grasp, tf), "");
 }
@@ -168,7 +171,8 @@ TEST_F(ClothCommandsTest, GraspConflictsAreRefusedAndChangeNothing) {
   EXPECT_EQ(apply(grasp("a", {5})).message,
             "grasp_id 'a' is already in use; RELEASE it first or choose another name");
   EXPECT_EQ(apply(grasp("b", {2, 5})).message, "vertex 2 is already held by grasp 'a'");
-  EXPECT_EQ(apply(command(ClothCommand::PIN, {5, 1})).message, "vertex 1 is held by grasp 'a'; RELEASE it before PIN");
+  EXPECT_EQ(apply(command(ClothCommand::PIN, {5, 1})).message,
+            "vertex 1 is held by grasp 'a'; RELEASE it before PIN");
   EXPECT_EQ(apply(command(ClothCommand::UNPIN, {1})).message,
             "vertex 1 is held by grasp 'a', not by a pin; RELEASE it instead");
   EXPECT_EQ(solver_.pinnedVertices(), (std::vector<VertexIndex>{0}));

@@ -5,8 +5,8 @@
 //   ClothCommands     owns the named grasps and applies a prepared command to the solver in the timer,
 //                     with the checks that depend on the state (duplicate or unknown grasp_id, a vertex held
 //                     by something else, no vertex within the radius).
-// Every refusal leaves the solver and the grasps unchanged and returns a message naming the problem; the texts
-// are listed in the README ("Commands") and asserted by test_commands and the rostests.
+// Every refusal leaves the solver and the grasps unchanged and returns a message naming the problem; the
+// texts are listed in the README ("Commands") and asserted by test_commands and the rostests.
 #pragma once
 
 #include <sbd_cloth/ClothCommand.h>
@@ -23,10 +23,10 @@ namespace sbd_cloth {
 
 /// A command that passed prepareCommand().
 struct PreparedCommand {
-  std::uint8_t action = 0;             ///< ClothCommand::PIN .. RELEASE
-  std::vector<VertexIndex> vertices;   ///< explicit selection, duplicates removed, order kept
-  Vec3 point = Vec3::Zero();           ///< in the cloth frame, m (used when `vertices` is empty)
-  double radius = 0.0;                 ///< m, >= 0
+  std::uint8_t action = 0;            ///< ClothCommand::PIN .. RELEASE
+  std::vector<VertexIndex> vertices;  ///< explicit selection, duplicates removed, order kept
+  Vec3 point = Vec3::Zero();          ///< in the cloth frame, m (used when `vertices` is empty)
+  double radius = 0.0;                ///< m, >= 0
   std::string grasp_id;
   std::string follow_frame;
 };
@@ -49,8 +49,9 @@ std::string actionName(std::uint8_t action);
 /// vertex indices (each in [0, vertex_count)), or else a finite point, a finite radius >= 0 and a header
 /// frame tf can transform (empty or equal to `cloth_frame`: no transform); for GRASP a follow_frame tf can
 /// transform. Returns the first problem ("" when the command is fine) and fills *prepared.
-std::string prepareCommand(const ClothCommand& command, std::size_t vertex_count, const std::string& cloth_frame,
-                           const FrameLookup& lookup, PreparedCommand* prepared);
+std::string prepareCommand(const ClothCommand& command, std::size_t vertex_count,
+                           const std::string& cloth_frame, const FrameLookup& lookup,
+                           PreparedCommand* prepared);
 
 /// The explicit vertices if any, else those within `radius` of the point (radius 0: the single nearest
 /// vertex; ties go to the lower index), ascending. Empty, with *error set, when no vertex is within the

@@ -3,10 +3,10 @@
 //   [kTriangleMarker] ns "cloth", id 0, TRIANGLE_LIST: every triangle twice, as (a, b, c) then (a, c, b), so
 //                     that rviz lights both sides (6 points per triangle, in triangle order); one colour per
 //                     point from the local stretch of its vertex (stretchColor());
-//   [kEdgeMarker]     ns "cloth_edges", id 0, LINE_LIST: 2 points per mesh edge (thin, dark), the mesh structure;
-//   [kPinMarker]      ns "pins", id 0, SPHERE_LIST: one sphere per pinned vertex;
-//   [kGraspMarker]    ns "grasps", id 0, SPHERE_LIST: one sphere per grasped vertex;
-//   [kFirstObstacleMarker + i] ns "obstacles", id i: obstacle i (plane: a 2 m x 2 m slab 1 cm thick whose top
+//   [kEdgeMarker]     ns "cloth_edges", id 0, LINE_LIST: 2 points per mesh edge (thin, dark), the mesh
+//   structure; [kPinMarker]      ns "pins", id 0, SPHERE_LIST: one sphere per pinned vertex; [kGraspMarker]
+//   ns "grasps", id 0, SPHERE_LIST: one sphere per grasped vertex; [kFirstObstacleMarker + i] ns "obstacles",
+//   id i: obstacle i (plane: a 2 m x 2 m slab 1 cm thick whose top
 //                     face is the plane; sphere; box; capsule: its cylinder, caps not drawn), at its pose.
 // The constructor sets every fixed field once; update() overwrites points, colours and stamps in place.
 #pragma once
@@ -58,7 +58,8 @@ class ClothMarkers {
   /// Refills the cloth, edge, pin and grasp markers from the current state and stamps every marker.
   const visualization_msgs::MarkerArray& update(const std::vector<Vec3>& positions,
                                                 const std::vector<VertexIndex>& pinned,
-                                                const std::vector<VertexIndex>& grasped, const ros::Time& stamp);
+                                                const std::vector<VertexIndex>& grasped,
+                                                const ros::Time& stamp);
 
   const visualization_msgs::MarkerArray& markers() const { return markers_; }
 

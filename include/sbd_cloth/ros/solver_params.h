@@ -41,11 +41,11 @@ std::string solverProblemAsParameterError(const ros::NodeHandle& nh, const std::
                                           const SolverOptions& options);
 
 /// Reads `obstacles`, a list of maps (not set: no obstacle). Fields per type, poses in the cloth frame:
-///   plane:   point [x, y, z] m (default [0, 0, 0]), normal [x, y, z] (default [0, 0, 1], any non-zero length)
-///   sphere:  center [x, y, z] m (default [0, 0, 0]), radius m (required, > 0)
-///   box:     center, rpy [roll, pitch, yaw] rad (default [0, 0, 0]), half_extents [x, y, z] m (required, > 0)
-///   capsule: center, rpy (its axis is the rotated z axis), half_length m (required, >= 0), radius m (> 0)
-///   every type: friction (Coulomb coefficient, >= 0, default 0.5)
+///   plane:   point [x, y, z] m (default [0, 0, 0]), normal [x, y, z] (default [0, 0, 1], any non-zero
+///   length) sphere:  center [x, y, z] m (default [0, 0, 0]), radius m (required, > 0) box:     center, rpy
+///   [roll, pitch, yaw] rad (default [0, 0, 0]), half_extents [x, y, z] m (required, > 0) capsule: center,
+///   rpy (its axis is the rotated z axis), half_length m (required, >= 0), radius m (> 0) every type:
+///   friction (Coulomb coefficient, >= 0, default 0.5)
 /// \throw ParameterError naming "<ns>/obstacles[i]/<field>" on a missing type, an unknown type or field, a
 ///        wrong shape or value.
 std::vector<Obstacle> loadObstacles(const ros::NodeHandle& nh);
