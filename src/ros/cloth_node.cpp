@@ -35,6 +35,7 @@ ClothNode::ClothNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
     : nh_(std::move(nh)), private_nh_(std::move(private_nh)) {}
 
 ClothNode::~ClothNode() {
+  pending_done_.notify_all();  // a service still waiting for a tick sees !ros::ok() and answers
   if (command_spinner_) command_spinner_->stop();
 }
 
@@ -175,7 +176,10 @@ CommandResult ClothNode::submit(const std::shared_ptr<PendingCommand>& pending) 
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(kServiceTimeout);
   while (!pending->done && ros::ok()) {
     if (pending_done_.wait_until(lock, deadline) == std::cv_status::timeout && !pending->done) {
-      if (pending->taken) continue;  // being applied right now: the result is moments away
+      if (pending->taken) {  // being applied right now: the result is moments away
+        pending_done_.wait(lock, [&pending] { return pending->done; });
+        break;
+      }
       for (auto it = pending_.begin(); it != pending_.end(); ++it) {
         if (*it == pending) {
           pending_.erase(it);
@@ -281,7 +285,9 @@ void ClothNode::applyPending() {
       }
     } else {
       result = commands_->apply(pending->command, lookup);
-      if (!pending->from_service && !result.success) {
+      if (result.success) {
+        ROS_INFO("%s: %s", actionName(pending->command.action).c_str(), result.message.c_str());
+      } else if (!pending->from_service) {
         ROS_WARN("%s: %s command refused: %s", command_sub_.getTopic().c_str(),
                  actionName(pending->command.action).c_str(), result.message.c_str());
       }
