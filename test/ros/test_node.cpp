@@ -5,12 +5,14 @@
 //   node_rates.test     RatesTest.*     (rates.yaml)
 //   node_commands.test  CommandsTest.*  (commands.yaml)
 //   node_grasp.test     GraspTest.*     (grasp.yaml)
+//   node_sim_time.test  SimTimeTest.*   (rates.yaml with /use_sim_time; this test publishes /clock)
 // Scenario facts the tests need come from this test node's private parameters, set in the .test file.
 #include <dynamic_reconfigure/DoubleParameter.h>
 #include <dynamic_reconfigure/Reconfigure.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <gtest/gtest.h>
 #include <ros/ros.h>
+#include <rosgraph_msgs/Clock.h>
 #include <rosgraph_msgs/Log.h>
 #include <sbd_cloth/ClothCommand.h>
 #include <sbd_cloth/ClothState.h>
@@ -62,10 +64,14 @@ class NodeTest : public ::testing::Test {
 
   void onState(const ClothState::ConstPtr& state) { states_.push_back(*state); }
 
+  /// Called on every iteration of waitFor(), before spinning.
+  virtual void onSpin() {}
+
   /// Spins (and broadcasts the gripper frame, if set) until `done` holds or `timeout` s passed.
   bool waitFor(const std::function<bool()>& done, double timeout = kTimeout) {
     const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout);
     while (ros::ok() && ros::WallTime::now() < deadline) {
+      onSpin();
       broadcastGripper();
       ros::spinOnce();
       if (done()) return true;
@@ -512,6 +518,49 @@ TEST_F(GraspTest, AGraspWhoseFrameDisappearsHoldsItsLastPose) {
   ClothCommand release;
   release.action = ClothCommand::RELEASE;
   ASSERT_TRUE(call(release).success);
+}
+
+// --- /use_sim_time: this test drives ROS time through /clock at half the wall-clock speed
+// ----------------------
+
+class SimTimeTest : public NodeTest {
+ protected:
+  void SetUp() override {
+    clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
+    wall_start_ = ros::WallTime::now();
+    NodeTest::SetUp();  // waits for the first state, which needs the clock to run
+  }
+
+  void onSpin() override {
+    // ROS time = 100 s + half the wall time since SetUp.
+    rosgraph_msgs::Clock clock;
+    clock.clock =
+        ros::Time(kClockStart) + ros::Duration(kSpeed * (ros::WallTime::now() - wall_start_).toSec());
+    clock_pub_.publish(clock);
+  }
+
+  static constexpr double kClockStart = 100.0;
+  static constexpr double kSpeed = 0.5;
+  ros::Publisher clock_pub_;
+  ros::WallTime wall_start_;
+};
+
+TEST_F(SimTimeTest, TicksFollowRosTimeNotTheWallClock) {
+  const ClothState first = nextState();
+  const std::size_t from = states_.size() - 1;
+  const ros::WallTime start = ros::WallTime::now();
+  waitFor([&] { return (ros::WallTime::now() - start).toSec() >= 3.0; }, 4.0);
+  const ClothState& last = states_.back();
+  // Each tick advanced 1 / rate of ROS time and is stamped with it: the ticks made in the window match the
+  // ROS time that passed (within 3 ticks: timer and clock granularity), which is half the wall time.
+  const double ros_elapsed = (last.header.stamp - first.header.stamp).toSec();
+  const double ticks = static_cast<double>(states_.size() - 1 - from);
+  EXPECT_NEAR(ros_elapsed, 0.5 * 3.0, 0.3) << "ROS time did not run at half speed";
+  EXPECT_NEAR(ticks, ros_elapsed * rate_, 3.0);
+  EXPECT_NEAR(last.sim_time - first.sim_time, ticks / rate_, 1e-9);
+  EXPECT_GT(first.header.stamp.toSec(), kClockStart);
+  EXPECT_NEAR(last.real_time_factor, kSpeed, 0.15);
+  EXPECT_NEAR(last.achieved_rate, kSpeed * rate_, 0.15 * rate_);
 }
 
 }  // namespace
