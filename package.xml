@@ -32,6 +32,7 @@
   <exec_depend>rviz</exec_depend>
 
   <test_depend>rostest</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
   <test_depend>rospy</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>benchmark</test_depend>

@@ -73,14 +73,14 @@ std_msgs::ColorRGBA stretchColor(double stretch) {
 
 void computeVertexStretch(const std::vector<Vec3>& positions, const std::vector<Edge>& edges,
                           const std::vector<double>& inverse_rest_lengths, std::vector<double>* stretch) {
-  stretch->assign(positions.size(), 1.0);
-  std::vector<char> seen(positions.size(), 0);
+  stretch->assign(positions.size(), 0.0);  // no reallocation after the first call
   for (std::size_t e = 0; e < edges.size(); ++e) {
     const double s = (positions[edges[e].a] - positions[edges[e].b]).norm() * inverse_rest_lengths[e];
-    for (const VertexIndex v : {edges[e].a, edges[e].b}) {
-      (*stretch)[v] = seen[v] ? std::max((*stretch)[v], s) : s;
-      seen[v] = 1;
-    }
+    (*stretch)[edges[e].a] = std::max((*stretch)[edges[e].a], s);
+    (*stretch)[edges[e].b] = std::max((*stretch)[edges[e].b], s);
+  }
+  for (double& s : *stretch) {
+    if (s == 0.0) s = 1.0;  // a vertex without edges (or all of them collapsed) shows the rest colour
   }
 }
 
