@@ -11,21 +11,26 @@ endif()
 set(SBD_CLOTH_WARNINGS -Wall -Wextra -Wpedantic -Wno-psabi)
 
 find_package(catkin REQUIRED COMPONENTS
-  roscpp roslib std_msgs geometry_msgs visualization_msgs tf2 tf2_ros tf2_eigen tf2_geometry_msgs
-  message_generation)
+  roscpp roslib std_msgs std_srvs geometry_msgs visualization_msgs tf2 tf2_ros tf2_eigen tf2_geometry_msgs
+  message_generation dynamic_reconfigure)
 find_package(Eigen3 REQUIRED)
 find_package(tinyobjloader CONFIG REQUIRED)
 # Bullet only for sbd_cloth_bench's side-by-side run (single precision, as Debian's default config gives it).
 # Optional: without libbullet-dev the bench still builds and says that its peer is unavailable.
 find_package(Bullet CONFIG QUIET)
 
-# --- messages and services (ROS adapter only): none yet. The node publishes only visualization_msgs so far;
-# msg/ and srv/ arrive with its state message and pin/grasp services (add_message_files / generate_messages here).
+# --- messages, services and live tuning (ROS adapter only) --------------------------------------------------------
+add_message_files(FILES ClothCommand.msg ClothState.msg)
+add_service_files(FILES Command.srv)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+# cfg/Cloth.cfg -> ClothConfig.h (dynamic_reconfigure: compliances, damping, substeps, gravity).
+generate_dynamic_reconfigure_options(cfg/Cloth.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES sbd_cloth_core sbd_cloth_ros
-  CATKIN_DEPENDS roscpp roslib std_msgs geometry_msgs visualization_msgs tf2 tf2_ros message_runtime
+  CATKIN_DEPENDS roscpp roslib std_msgs std_srvs geometry_msgs visualization_msgs tf2 tf2_ros message_runtime
+    dynamic_reconfigure
   DEPENDS EIGEN3)
 
 # --- ROS-free core: Eigen, tinyobjloader and the standard library only -------------------------------------------
@@ -67,13 +72,16 @@ target_compile_definitions(sbd_cloth_experiment PRIVATE SBD_CLOTH_MESH_DIR="${PR
 add_library(sbd_cloth_ros
   src/ros/parameters.cpp
   src/ros/mesh_params.cpp
+  src/ros/solver_params.cpp
+  src/ros/commands.cpp
   src/ros/marker_conversion.cpp
   src/ros/cloth_node.cpp
 )
 target_include_directories(sbd_cloth_ros PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(sbd_cloth_ros PUBLIC sbd_cloth_core ${catkin_LIBRARIES})
 target_compile_options(sbd_cloth_ros PRIVATE ${SBD_CLOTH_WARNINGS})
-add_dependencies(sbd_cloth_ros ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
+add_dependencies(sbd_cloth_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg
+  ${catkin_EXPORTED_TARGETS})
 
 add_executable(sbd_cloth_node src/sbd_cloth_node.cpp)
 target_link_libraries(sbd_cloth_node PRIVATE sbd_cloth_ros)
@@ -127,9 +135,22 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/ros/markers_inline.test DEPENDENCIES test_markers sbd_cloth_node)
   add_rostest(test/ros/markers_obj.test DEPENDENCIES test_markers sbd_cloth_node)
   add_rostest(test/ros/markers_default_config.test DEPENDENCIES test_markers sbd_cloth_node)
+  add_rostest(test/ros/markers_demo_config.test DEPENDENCIES test_markers sbd_cloth_node)
   # Every parameter error message, against a real parameter server (no node started).
   add_rostest_gtest(test_mesh_params test/ros/mesh_params.test test/ros/test_mesh_params.cpp)
   target_link_libraries(test_mesh_params sbd_cloth_ros)
+  # The running node: rates and counts, commands and their error texts, reset, grasps following a tf frame.
+  add_rostest_gtest(test_node test/ros/node_commands.test test/ros/test_node.cpp)
+  target_include_directories(test_node PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(test_node ${catkin_LIBRARIES})
+  add_dependencies(test_node sbd_cloth_node ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+  add_rostest(test/ros/node_rates.test DEPENDENCIES test_node sbd_cloth_node)
+  add_rostest(test/ros/node_grasp.test DEPENDENCIES test_node sbd_cloth_node)
+  add_rostest(test/ros/node_sim_time.test DEPENDENCIES test_node sbd_cloth_node)
+  # Command checks, selection and application without ROS communication (no master).
+  catkin_add_gtest(test_commands test/ros/test_commands.cpp)
+  target_link_libraries(test_commands sbd_cloth_ros ${GTEST_MAIN_LIBRARIES})
+  target_compile_options(test_commands PRIVATE ${SBD_CLOTH_WARNINGS})
   # Broken configs: the node binary must exit non-zero with the error text and publish nothing.
   add_rostest(test/ros/broken_mesh.test DEPENDENCIES sbd_cloth_node)
 endif()

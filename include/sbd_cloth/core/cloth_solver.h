@@ -45,7 +45,8 @@ class ClothSolver {
 
   // --- attachments -----------------------------------------------------------------------------------------
   /// Holds vertex v where it is now (inverse mass 0), together with its free neighbours up to ring
-  /// options().bending.pin_ring: the pin's patch. Pinned and held vertices also get the tight-level bending
+  /// options().bending.pin_ring: the pin's patch (neighbours already pinned are shared with their pins,
+  /// grasped ones stay with their group). Pinned and grasped vertices also get the tight-level bending
   /// springs. Pinning v again does nothing.
   /// \throw std::out_of_range for an unknown vertex, std::invalid_argument if v belongs to a kinematic group.
   void pin(VertexIndex v);
