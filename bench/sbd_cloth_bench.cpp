@@ -8,7 +8,7 @@
 //                   [--seconds 2] [--rate 60] [--bullet-iterations 0] [--bullet-bending 2] [--normalized]
 //                   [--json] [--hang corners|corner]
 //                   [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0]
-//                   [--tight-level 0] [--pin-ring 1] [--spring-compliance 1e-3] [--bending-compliance 1e4]
+//                   [--tight-level 0] [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4]
 #include <sbd_cloth/core/cloth_solver.h>
 
 #include <algorithm>
@@ -61,7 +61,7 @@ struct BenchResult {
       " [--substeps 10] [--iterations 1] [--seconds 2] [--rate 60] [--bullet-iterations 0] [--bullet-bending 2]"
       " [--normalized] [--json] [--hang corners|corner]"
       " [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0] [--tight-level 0]"
-      " [--pin-ring 1] [--spring-compliance 1e-3] [--bending-compliance 1e4]\n",
+      " [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4]\n",
       problem.c_str());
   std::exit(2);
 }
@@ -162,7 +162,9 @@ void setTimes(std::vector<double> times_ms, BenchResult* result) {
 BenchResult runSbdHangingCloth(int n, const BenchOptions& bench) {
   sbd_cloth::GridSpec grid;
   grid.nx = grid.ny = n;
-  grid.plane = sbd_cloth::GridPlane::kXZ;
+  // Two corners: a curtain hanging in the vertical xz plane. One corner: the cloth starts flat (xy plane) and
+  // falls, swinging down from the pinned corner (a vertical start could only deform in its own plane).
+  grid.plane = bench.one_corner ? sbd_cloth::GridPlane::kXY : sbd_cloth::GridPlane::kXZ;
   sbd_cloth::SolverOptions options;
   options.substeps = bench.substeps;
   options.iterations = bench.iterations;

@@ -144,8 +144,15 @@ ClothMesh verticalGrid(int n) {
   return sbd_cloth::makeGridMesh(grid);
 }
 
-/// Paper Fig. 1 and 5: hanging from the top-left corner.
-Scene hangCorner(int n) { return {"hang_corner", verticalGrid(n), {0}, {}, n}; }
+/// Paper Fig. 1 and 5: a cloth lying flat at rest, pinned at one corner, falls and swings down and hangs from
+/// it. (A cloth starting vertical would stay exactly in its plane, with gravity in that plane: it could only
+/// compress in-plane where a real one buckles out of it.)
+Scene hangCorner(int n) {
+  sbd_cloth::GridSpec grid;
+  grid.nx = grid.ny = n;
+  grid.origin = Vec3(0, 0, 1);
+  return {"hang_corner", sbd_cloth::makeGridMesh(grid), {0}, {}, n};
+}
 
 /// Fig. 5c,d: a curtain held at its two top corners; the shape measure is the sag of its top edge's middle.
 Scene twoCornerDrape(int n) { return {"drape", verticalGrid(n), {0, n - 1}, {n / 2}, n}; }
@@ -421,7 +428,8 @@ void meshesExperiment(const Options& options, Reporter& report) {
     for (BendingModel model : options.models) {
       Row row{"meshes", modelName(model), file, 0, scene.mesh.vertexCount(),
               simulate(scene, modelOptions(model), options), {}};
-      writeShape(options, std::string("meshes_") + row.model + "_" + file, scene, row.run);
+      const std::string stem = std::string(file).substr(0, std::string(file).rfind('.'));
+      writeShape(options, "meshes_" + row.model + "_" + stem, scene, row.run);
       report.add(row);
     }
   }

@@ -87,14 +87,14 @@ bending:
   # Default: 1.
   pin_ring: 1
   # Compliance of the spring network, m/N per unit strain, as for material/stretch_compliance (>= 0).
-  # Default: 1e-3. Live-tunable.
-  spring_compliance: 1.0e-3
+  # Default: 1e-4 (the membrane's stretch compliance). Live-tunable.
+  spring_compliance: 1.0e-4
   # Crossover and loose springs also resist compression (adds bending stiffness; tight springs never do).
   # Default: false.
   compression_springs: false
   # Inverse bending modulus of the dihedral and isometric models, 1/(N m) (>= 0; 1e4 = 1e-4 N m, cotton-like).
   # Default: 1e4. Live-tunable.
-  bending_compliance: 1.0e4
+  bending_compliance: 10000.0
 
 # Rigid obstacles in the cloth frame, a list of maps (default: none). Fields per type:
 #   plane:   point [x, y, z] m (default [0, 0, 0]), normal [x, y, z] (default [0, 0, 1]); the half-space below

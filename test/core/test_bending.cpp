@@ -257,7 +257,6 @@ CornerHang hangFromOneCorner(const ClothMesh& mesh, BendingModel model, VertexIn
 TEST(HangingCorner, LodStretchesLessThanCrossoverWithoutDegenerateTriangles) {
   GridSpec grid;
   grid.nx = grid.ny = 50;
-  grid.plane = GridPlane::kXZ;
   const ClothMesh mesh = makeGridMesh(grid);
   const CornerHang crossover = hangFromOneCorner(mesh, BendingModel::kCrossover, 0, 2.0);
   const CornerHang lod = hangFromOneCorner(mesh, BendingModel::kLod, 0, 2.0);

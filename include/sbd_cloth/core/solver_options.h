@@ -41,7 +41,9 @@ struct BendingOptions {
   int pin_ring = 1;
   /// XPBD compliance of the spring network, m/N per unit strain, as for the stretch compliance: under a
   /// uniform strain the springs store the energy of a membrane of this compliance, at every resolution.
-  double spring_compliance = 1e-3;
+  /// The default equals the membrane's stretch compliance: the ring springs carry the membrane's own stiffness
+  /// over their longer spans.
+  double spring_compliance = 1e-4;
   /// The crossover springs and the loose k-ring springs also resist compression (bilateral distance
   /// constraints), which adds bending stiffness. Off by default: measured on a 100 x 100 cloth hanging from a
   /// corner, bilateral loose springs fight the strain triangles next to the pin (max edge stretch 2.0
