@@ -29,13 +29,13 @@ BulletClothRun runBulletHangingCloth(int n, int steps, double dt, int iterations
   const int fixeds = one_corner ? 1 : 1 + 2;
   // As sbd_cloth_bench: vertical (xz) for two corners, flat (xy) for one.
   const btVector3 second_axis = one_corner ? btVector3(0, 1, 0) : btVector3(0, 0, -1);
-  std::unique_ptr<btSoftBody> cloth(btSoftBodyHelpers::CreatePatch(info, btVector3(0, 0, 0), btVector3(1, 0, 0),
-                                                                   second_axis, btVector3(1, 0, 0) + second_axis,
-                                                                   n, n, fixeds, true));
+  std::unique_ptr<btSoftBody> cloth(
+      btSoftBodyHelpers::CreatePatch(info, btVector3(0, 0, 0), btVector3(1, 0, 0), second_axis,
+                                     btVector3(1, 0, 0) + second_axis, n, n, fixeds, true));
   cloth->m_cfg.piterations = iterations;
   cloth->m_materials[0]->m_kLST = 1.0;  // as stiff as btSoftBody's springs go
   if (bending_distance >= 2) cloth->generateBendingConstraints(bending_distance, cloth->m_materials[0]);
-  cloth->setTotalMass(0.1);             // 1 m^2 at 0.1 kg/m^2
+  cloth->setTotalMass(0.1);  // 1 m^2 at 0.1 kg/m^2
   world.addSoftBody(cloth.get());
 
   BulletClothRun run;

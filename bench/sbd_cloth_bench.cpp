@@ -1,6 +1,6 @@
 // sbd_cloth_bench: times the ROS-free solver on N x N vertex grids of 1 m x 1 m hanging from their two top
-// corners (or one, --hang corner), for a fixed simulated time at a fixed step, and reports the median wall time
-// per step together with the state's quality (max edge stretch, degenerate triangles) at the end. With
+// corners (or one, --hang corner), for a fixed simulated time at a fixed step, and reports the median wall
+// time per step together with the state's quality (max edge stretch, degenerate triangles) at the end. With
 // --peer bullet it also runs the same cloth in Bullet's btSoftBody in the same process, interleaved with the
 // sbd_cloth runs, at the same vertex count and iteration budget, judged by the same metrics code.
 //
@@ -58,7 +58,8 @@ struct BenchResult {
   std::fprintf(
       stderr,
       "sbd_cloth_bench: %s\nusage: sbd_cloth_bench [--n 32,64,100,128] [--peer bullet] [--repeat 1]"
-      " [--substeps 10] [--iterations 1] [--seconds 2] [--rate 60] [--bullet-iterations 0] [--bullet-bending 2]"
+      " [--substeps 10] [--iterations 1] [--seconds 2] [--rate 60] [--bullet-iterations 0] [--bullet-bending "
+      "2]"
       " [--normalized] [--json] [--hang corners|corner]"
       " [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0] [--tight-level 0]"
       " [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4]\n",
@@ -241,12 +242,14 @@ void printResult(const BenchOptions& bench, const BenchResult& r) {
         "\"ms_per_step_min\": %.4f, \"max_stretch\": %.5f, \"mean_stretch\": %.5f, "
         "\"max_green_strain\": %.5f, \"degenerate\": %d, \"edges_over_10pct\": %d, \"min_area_ratio\": %.5f, "
         "\"kinetic_energy\": %.6g, \"recoveries\": %d, \"normalized\": %s, \"hang\": \"%s\", \"bending\": "
-        "\"%s\", \"bending_constraints\": %zu, \"loose_level\": %d, \"tight_level\": %d, \"build_ms\": %.3f}\n",
+        "\"%s\", \"bending_constraints\": %zu, \"loose_level\": %d, \"tight_level\": %d, \"build_ms\": "
+        "%.3f}\n",
         r.engine.c_str(), r.n, r.vertices, r.triangles, r.constraints, r.substeps, r.iterations, r.steps,
         bench.repeat, r.median_ms, r.min_ms, r.final_metrics.max_stretch, r.final_metrics.mean_stretch,
-        r.final_metrics.max_green_strain, r.final_metrics.degenerate_triangles, r.final_metrics.edges_over_10pct,
-        r.final_metrics.min_area_ratio, r.final_metrics.kinetic_energy, r.final_metrics.recoveries,
-        sbd && bench.normalized ? "true" : "false", bench.one_corner ? "corner" : "corners",
+        r.final_metrics.max_green_strain, r.final_metrics.degenerate_triangles,
+        r.final_metrics.edges_over_10pct, r.final_metrics.min_area_ratio, r.final_metrics.kinetic_energy,
+        r.final_metrics.recoveries, sbd && bench.normalized ? "true" : "false",
+        bench.one_corner ? "corner" : "corners",
         sbd ? sbd_cloth::bendingModelName(bench.bending.model)
             : (bench.bullet_bending >= 2 ? "bullet_ring_links" : "none"),
         r.bending_constraints, r.levels.loose, r.levels.tight, r.build_ms);
@@ -275,14 +278,16 @@ int main(int argc, char** argv) {
     std::printf(
         "sbd_cloth_bench: 1 m x 1 m grid hanging from %s, %.2f s at %.0f Hz, medians of %d interleaved runs; "
         "sbd_cloth: %d substeps x %d iterations, %s strain, bending %s",
-        bench.one_corner ? "one corner" : "two corners", bench.seconds, bench.rate, bench.repeat, bench.substeps,
-        bench.iterations, bench.normalized ? "normalised" : "Green", sbd_cloth::bendingModelName(bench.bending.model));
+        bench.one_corner ? "one corner" : "two corners", bench.seconds, bench.rate, bench.repeat,
+        bench.substeps, bench.iterations, bench.normalized ? "normalised" : "Green",
+        sbd_cloth::bendingModelName(bench.bending.model));
     if (bench.peer_bullet) {
       std::printf("; bullet: 1 step x %d iterations, bending links at distance %d", bulletIterations(bench),
                   bench.bullet_bending);
     }
-    std::printf("\n%-9s %6s %9s %10s %12s %9s %7s %14s %11s %12s %11s\n", "engine", "n", "vertices", "triangles",
-                "constraints", "bending", "levels", "ms/step (med)", "ms (min)", "max stretch", "degenerate");
+    std::printf("\n%-9s %6s %9s %10s %12s %9s %7s %14s %11s %12s %11s\n", "engine", "n", "vertices",
+                "triangles", "constraints", "bending", "levels", "ms/step (med)", "ms (min)", "max stretch",
+                "degenerate");
   }
   for (int n : bench.sizes) {
     std::vector<BenchResult> sbd_runs, bullet_runs;
@@ -301,12 +306,14 @@ int main(int argc, char** argv) {
     const double speedup = bullet.median_ms / sbd.median_ms;
     const double stretch_ratio = bullet.final_metrics.max_stretch / sbd.final_metrics.max_stretch;
     if (bench.json) {
-      std::printf("{\"engine\": \"ratio\", \"n\": %d, \"bullet_ms_over_sbd_cloth_ms\": %.4f, "
-                  "\"bullet_stretch_over_sbd_cloth_stretch\": %.4f}\n",
-                  n, speedup, stretch_ratio);
+      std::printf(
+          "{\"engine\": \"ratio\", \"n\": %d, \"bullet_ms_over_sbd_cloth_ms\": %.4f, "
+          "\"bullet_stretch_over_sbd_cloth_stretch\": %.4f}\n",
+          n, speedup, stretch_ratio);
     } else {
-      std::printf("%-9s %6d   sbd_cloth is %.2fx faster per step; bullet's max stretch is %.2fx sbd_cloth's\n",
-                  "ratio", n, speedup, stretch_ratio);
+      std::printf(
+          "%-9s %6d   sbd_cloth is %.2fx faster per step; bullet's max stretch is %.2fx sbd_cloth's\n",
+          "ratio", n, speedup, stretch_ratio);
     }
     std::fflush(stdout);
   }

@@ -1,7 +1,8 @@
-// sbd_cloth_experiment: the paper's figures (Kim 2023; ../shared/ALGORITHM.md section 4) as numbers. Runs named
-// experiments on 1 m x 1 m grids at several resolutions and on the repository's non-grid meshes, for each bending
-// model, and prints markdown tables, or with --json one JSON object per line. With --out DIR it also writes every
-// final shape as an OBJ file plus a .stretch file (max edge stretch per triangle) for scripts/plot_results.py.
+// sbd_cloth_experiment: the paper's figures (Kim 2023; ../shared/ALGORITHM.md section 4) as numbers. Runs
+// named experiments on 1 m x 1 m grids at several resolutions and on the repository's non-grid meshes, for
+// each bending model, and prints markdown tables, or with --json one JSON object per line. With --out DIR it
+// also writes every final shape as an OBJ file plus a .stretch file (max edge stretch per triangle) for
+// scripts/plot_results.py.
 //
 //   sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,material,meshes] [--n 25,50,100]
 //                        [--models none,crossover,dihedral,isometric,adaptive,lod] [--seconds 3] [--rate 60]
@@ -31,8 +32,9 @@ using sbd_cloth::Vec3;
 using sbd_cloth::VertexIndex;
 
 const char* const kAllExperiments[] = {"hang_corner", "drape", "lod_savings", "material", "meshes"};
-const BendingModel kAllModels[] = {BendingModel::kNone,      BendingModel::kCrossover, BendingModel::kDihedral,
-                                   BendingModel::kIsometric, BendingModel::kAdaptive,  BendingModel::kLod};
+const BendingModel kAllModels[] = {BendingModel::kNone,     BendingModel::kCrossover,
+                                   BendingModel::kDihedral, BendingModel::kIsometric,
+                                   BendingModel::kAdaptive, BendingModel::kLod};
 
 struct Options {
   std::vector<std::string> experiments{std::begin(kAllExperiments), std::end(kAllExperiments)};
@@ -48,12 +50,13 @@ struct Options {
 };
 
 [[noreturn]] void usage(const std::string& problem) {
-  std::fprintf(stderr,
-               "sbd_cloth_experiment: %s\nusage: sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,"
-               "material,meshes] [--n 25,50,100] [--models none,crossover,dihedral,isometric,adaptive,lod] "
-               "[--seconds 3] [--rate 60] [--savings-level 4] [--mesh-dir DIR] [--out DIR] [--json] "
-               "[--compression-springs]\n",
-               problem.c_str());
+  std::fprintf(
+      stderr,
+      "sbd_cloth_experiment: %s\nusage: sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,"
+      "material,meshes] [--n 25,50,100] [--models none,crossover,dihedral,isometric,adaptive,lod] "
+      "[--seconds 3] [--rate 60] [--savings-level 4] [--mesh-dir DIR] [--out DIR] [--json] "
+      "[--compression-springs]\n",
+      problem.c_str());
   std::exit(2);
 }
 
@@ -124,7 +127,8 @@ Options parseArguments(int argc, char** argv) {
   return options;
 }
 
-// --- scenes --------------------------------------------------------------------------------------------------
+// --- scenes
+// --------------------------------------------------------------------------------------------------
 
 /// A mesh, the vertices held for the whole run, and the vertices a shape measure refers to.
 struct Scene {
@@ -157,8 +161,8 @@ Scene hangCorner(int n) {
 /// Fig. 5c,d: a curtain held at its two top corners; the shape measure is the sag of its top edge's middle.
 Scene twoCornerDrape(int n) { return {"drape", verticalGrid(n), {0, n - 1}, {n / 2}, n}; }
 
-/// Fig. 5c,d: a 1 m x about 0.2 m strip lying flat (square cells of the n x n grid's spacing), clamped along its
-/// first column (a cantilever); the shape measure is the droop of its free end.
+/// Fig. 5c,d: a 1 m x about 0.2 m strip lying flat (square cells of the n x n grid's spacing), clamped along
+/// its first column (a cantilever); the shape measure is the droop of its free end.
 Scene cantilever(int n) {
   sbd_cloth::GridSpec grid;
   grid.nx = n;
@@ -185,7 +189,8 @@ Scene meshScene(const std::string& directory, const std::string& file) {
   return scene;
 }
 
-// --- runs ----------------------------------------------------------------------------------------------------
+// --- runs
+// ----------------------------------------------------------------------------------------------------
 
 struct Run {
   sbd_cloth::StepMetrics metrics;
@@ -212,7 +217,8 @@ Run simulate(const Scene& scene, const SolverOptions& options, const Options& ru
   if (!scene.probe.empty()) {
     double z = 0.0;
     for (VertexIndex v : scene.probe) z += result.positions[v].z();
-    result.probe_drop = result.positions[scene.pins.front()].z() - z / static_cast<double>(scene.probe.size());
+    result.probe_drop =
+        result.positions[scene.pins.front()].z() - z / static_cast<double>(scene.probe.size());
   }
   return result;
 }
@@ -263,8 +269,10 @@ struct Row {
 void printJson(const Row& row) {
   const sbd_cloth::StepMetrics& m = row.run.metrics;
   std::printf(
-      "{\"experiment\": \"%s\", \"model\": \"%s\", \"mesh\": \"%s\", \"n\": %d, \"vertices\": %zu, \"springs\": %zu, "
-      "\"loose_level\": %d, \"tight_level\": %d, \"max_stretch\": %.5f, \"edges_over_10pct\": %d, \"degenerate\": "
+      "{\"experiment\": \"%s\", \"model\": \"%s\", \"mesh\": \"%s\", \"n\": %d, \"vertices\": %zu, "
+      "\"springs\": %zu, "
+      "\"loose_level\": %d, \"tight_level\": %d, \"max_stretch\": %.5f, \"edges_over_10pct\": %d, "
+      "\"degenerate\": "
       "%d, \"min_area_ratio\": %.5f, \"ms_per_step\": %.4f, \"recoveries\": %d",
       row.experiment.c_str(), row.model.c_str(), row.mesh.c_str(), row.n, row.vertices, row.run.springs,
       row.run.levels.loose, row.run.levels.tight, m.max_stretch, m.edges_over_10pct, m.degenerate_triangles,
@@ -275,8 +283,9 @@ void printJson(const Row& row) {
 }
 
 void printTableHeader(const std::vector<std::string>& extra_columns) {
-  std::printf("\n| experiment | mesh | model | n | vertices | springs | levels | max stretch | edges > 10%% | "
-              "degenerate | min area ratio | ms/step |");
+  std::printf(
+      "\n| experiment | mesh | model | n | vertices | springs | levels | max stretch | edges > 10%% | "
+      "degenerate | min area ratio | ms/step |");
   for (const std::string& c : extra_columns) std::printf(" %s |", c.c_str());
   std::printf("\n|---|---|---|---|---|---|---|---|---|---|---|---|");
   for (std::size_t i = 0; i < extra_columns.size(); ++i) std::printf("---|");
@@ -285,10 +294,10 @@ void printTableHeader(const std::vector<std::string>& extra_columns) {
 
 void printTableRow(const Row& row) {
   const sbd_cloth::StepMetrics& m = row.run.metrics;
-  std::printf("| %s | %s | %s | %d | %zu | %zu | %d/%d | %.3f | %d | %d | %.3f | %.2f |", row.experiment.c_str(),
-              row.mesh.c_str(), row.model.c_str(), row.n, row.vertices, row.run.springs, row.run.levels.loose,
-              row.run.levels.tight, m.max_stretch, m.edges_over_10pct, m.degenerate_triangles, m.min_area_ratio,
-              row.run.ms_per_step);
+  std::printf("| %s | %s | %s | %d | %zu | %zu | %d/%d | %.3f | %d | %d | %.3f | %.2f |",
+              row.experiment.c_str(), row.mesh.c_str(), row.model.c_str(), row.n, row.vertices,
+              row.run.springs, row.run.levels.loose, row.run.levels.tight, m.max_stretch, m.edges_over_10pct,
+              m.degenerate_triangles, m.min_area_ratio, row.run.ms_per_step);
   for (const auto& [key, value] : row.extra) std::printf(" %.4g |", value);
   std::printf("\n");
   std::fflush(stdout);
@@ -319,15 +328,21 @@ class Reporter {
 
 std::string modelName(BendingModel model) { return sbd_cloth::bendingModelName(model); }
 
-// --- experiments -----------------------------------------------------------------------------------------------
+// --- experiments
+// -----------------------------------------------------------------------------------------------
 
 void hangCornerExperiment(const Options& options, Reporter& report) {
   report.section("hang_corner: hanging from one corner (paper Fig. 1, 5)", {});
   for (int n : options.sizes) {
     const Scene scene = hangCorner(n);
     for (BendingModel model : options.models) {
-      Row row{"hang_corner", modelName(model), "grid", n, scene.mesh.vertexCount(),
-              simulate(scene, modelOptions(model), options), {}};
+      Row row{"hang_corner",
+              modelName(model),
+              "grid",
+              n,
+              scene.mesh.vertexCount(),
+              simulate(scene, modelOptions(model), options),
+              {}};
       writeShape(options, "hang_corner_" + row.model + "_n" + std::to_string(n), scene, row.run);
       report.add(row);
     }
@@ -351,8 +366,9 @@ void drapeExperiment(const Options& options, Reporter& report) {
     const Scene curtain = twoCornerDrape(n);
     const Scene strip = cantilever(n);
     for (BendingModel model : options.models) {
-      Row row{"drape", modelName(model), "grid", n, curtain.mesh.vertexCount(),
-              simulate(curtain, modelOptions(model), options), {}};
+      Row row{"drape", modelName(model),           "grid",
+              n,       curtain.mesh.vertexCount(), simulate(curtain, modelOptions(model), options),
+              {}};
       const Run cantilever_run = simulate(strip, modelOptions(model), options);
       row.extra = {{"sag", row.run.probe_drop}, {"tip_droop", cantilever_run.probe_drop}};
       sags[model].push_back(row.run.probe_drop);
@@ -369,9 +385,10 @@ void drapeExperiment(const Options& options, Reporter& report) {
     spread << " " << modelName(model) << " sag " << 100.0 * relativeSpread(sags[model]) << " %, tip droop "
            << 100.0 * relativeSpread(droops[model]) << " %;";
     if (options.json) {
-      std::printf("{\"experiment\": \"drape_spread\", \"model\": \"%s\", \"sag_spread\": %.5f, "
-                  "\"tip_droop_spread\": %.5f}\n",
-                  modelName(model).c_str(), relativeSpread(sags[model]), relativeSpread(droops[model]));
+      std::printf(
+          "{\"experiment\": \"drape_spread\", \"model\": \"%s\", \"sag_spread\": %.5f, "
+          "\"tip_droop_spread\": %.5f}\n",
+          modelName(model).c_str(), relativeSpread(sags[model]), relativeSpread(droops[model]));
     }
   }
   report.note(spread.str());
@@ -391,18 +408,26 @@ void lodSavingsExperiment(const Options& options, Reporter& report) {
     double squared = 0.0;
     for (std::size_t v = 0; v < lod_run.positions.size(); ++v)
       squared += (lod_run.positions[v] - adaptive_run.positions[v]).squaredNorm();
-    const double shape_rms = std::sqrt(squared / static_cast<double>(lod_run.positions.size())) / 1.0;  // 1 m side
-    const double saving = 1.0 - static_cast<double>(lod_run.springs) / static_cast<double>(adaptive_run.springs);
+    const double shape_rms =
+        std::sqrt(squared / static_cast<double>(lod_run.positions.size())) / 1.0;  // 1 m side
+    const double saving =
+        1.0 - static_cast<double>(lod_run.springs) / static_cast<double>(adaptive_run.springs);
     report.add({"lod_savings", "adaptive", "grid", n, scene.mesh.vertexCount(), adaptive_run, {}});
-    report.add({"lod_savings", "lod", "grid", n, scene.mesh.vertexCount(), lod_run,
+    report.add({"lod_savings",
+                "lod",
+                "grid",
+                n,
+                scene.mesh.vertexCount(),
+                lod_run,
                 {{"spring_saving", saving}, {"shape_rms", shape_rms}}});
   }
 }
 
 void materialExperiment(const Options& options, Reporter& report) {
   const int n = options.sizes.size() > 1 ? options.sizes[1] : options.sizes.front();
-  report.section("material: bending compliance over two decades at n = " + std::to_string(n) + " (paper Fig. 8)",
-                 {"compliance factor", "sag m", "tip droop m"});
+  report.section(
+      "material: bending compliance over two decades at n = " + std::to_string(n) + " (paper Fig. 8)",
+      {"compliance factor", "sag m", "tip droop m"});
   const Scene curtain = twoCornerDrape(n);
   const Scene strip = cantilever(n);
   for (BendingModel model : options.models) {
@@ -411,7 +436,8 @@ void materialExperiment(const Options& options, Reporter& report) {
       SolverOptions scaled = modelOptions(model);
       scaled.bending.spring_compliance *= factor;
       scaled.bending.bending_compliance *= factor;
-      Row row{"material", modelName(model), "grid", n, curtain.mesh.vertexCount(), simulate(curtain, scaled, options),
+      Row row{"material", modelName(model),           "grid",
+              n,          curtain.mesh.vertexCount(), simulate(curtain, scaled, options),
               {}};
       row.extra = {{"compliance_factor", factor},
                    {"sag", row.run.probe_drop},
@@ -426,8 +452,9 @@ void meshesExperiment(const Options& options, Reporter& report) {
   for (const char* file : {"disc.obj", "hexagon_uv.obj"}) {
     const Scene scene = meshScene(options.mesh_dir, file);
     for (BendingModel model : options.models) {
-      Row row{"meshes", modelName(model), file, 0, scene.mesh.vertexCount(),
-              simulate(scene, modelOptions(model), options), {}};
+      Row row{"meshes", modelName(model),         file,
+              0,        scene.mesh.vertexCount(), simulate(scene, modelOptions(model), options),
+              {}};
       const std::string stem = std::string(file).substr(0, std::string(file).rfind('.'));
       writeShape(options, "meshes_" + row.model + "_" + stem, scene, row.run);
       report.add(row);
@@ -442,9 +469,10 @@ int main(int argc, char** argv) {
   g_compression_springs = options.compression_springs;
   Reporter report(options);
   if (!options.json) {
-    std::printf("# sbd_cloth_experiment: %.2f s at %.0f Hz per run, default solver options (10 substeps x 1 "
-                "iteration)\n",
-                options.seconds, options.rate);
+    std::printf(
+        "# sbd_cloth_experiment: %.2f s at %.0f Hz per run, default solver options (10 substeps x 1 "
+        "iteration)\n",
+        options.seconds, options.rate);
   }
   try {
     for (const std::string& experiment : options.experiments) {

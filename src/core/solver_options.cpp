@@ -46,6 +46,7 @@ std::string SolverOptions::validate() const {
   require(finite_at_least(strain_damping, 0.0), "strain_damping", ">= 0 s", strain_damping);
   require(finite_at_least(deformation_damping, 0.0), "deformation_damping", ">= 0 1/s", deformation_damping);
   require(finite_at_least(air_drag, 0.0), "air_drag", ">= 0 1/s", air_drag);
+  require(std::isfinite(max_speed) && max_speed > 0.0, "max_speed", "> 0 m/s", max_speed);
   require(finite_at_least(collision_thickness, 0.0), "collision_thickness", ">= 0 m", collision_thickness);
   require(bending.loose_level == 0 || bending.loose_level >= 2, "bending.loose_level",
           "0 (automatic) or >= 2", bending.loose_level);

@@ -127,6 +127,29 @@ bool ClothNode::init() {
   return true;
 }
 
+namespace {
+
+/// "lod, levels 2 (free) / 4 (held), 4712 springs (4632 static, 80 tight)" and the like.
+std::string describeBending(const ClothSolver& solver) {
+  std::ostringstream text;
+  const BendingOptions& bending = solver.options().bending;
+  text << bendingModelName(bending.model);
+  if (bending.model == BendingModel::kAdaptive || bending.model == BendingModel::kLod) {
+    const BendingLevels& levels = solver.bendingLevels();
+    text << ", levels " << levels.loose << " (free) / " << levels.tight << " (held)"
+         << (bending.loose_level == 0 ? " chosen from the mesh" : " as configured");
+  }
+  if (const SpringNetwork* springs = solver.springNetwork()) {
+    text << ", " << springs->springs().size() << " springs (" << springs->staticCount() << " static, "
+         << springs->tightCount() << " tight)";
+  } else if (bending.model != BendingModel::kNone) {
+    text << ", " << solver.bendingConstraintCount() << " edge elements";
+  }
+  return text.str();
+}
+
+}  // namespace
+
 void ClothNode::logSummary(const std::string& mesh_description) const {
   const MeshTopology& topology = solver_->topology();
   const BoundingBox& bounds = topology.restBounds();
@@ -138,7 +161,8 @@ void ClothNode::logSummary(const std::string& mesh_description) const {
                                  << " m, rest bounds " << formatVec(bounds.min) << " .. "
                                  << formatVec(bounds.max) << " m, mass " << solver_->totalMass() << " kg"
                                  << "\n  solver: " << describeSolverOptions(solver_->options())
-                                 << "\n  pins: [" << pins.str() << "] (" << solver_->pinnedVertices().size()
+                                 << "\n  bending: " << describeBending(*solver_) << "\n  pins: ["
+                                 << pins.str() << "] (" << solver_->pinnedVertices().size()
                                  << " vertices held), " << obstacles_.size() << " obstacle(s)"
                                  << "\n  frame '" << options_.frame_id << "', " << options_.rate_hz
                                  << " Hz ticks of " << 1e3 / options_.rate_hz << " ms, markers at "

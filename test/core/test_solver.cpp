@@ -381,6 +381,24 @@ TEST(ClothSolver, SteppingAllocatesNothing) {
   }
 }
 
+// A vertex thrown 100 m away is pulled back by its triangles within one substep: without the speed limit it
+// would leave with about 100 m / h = 60 km/s and pump that energy into the cloth.
+TEST(ClothSolver, SpeedLimitBoundsAThrownVertex) {
+  SolverOptions options;
+  options.bending.model = BendingModel::kNone;
+  ClothSolver solver(hangingGrid(6), options);
+  std::vector<Vec3> positions = solver.positions();
+  positions[14].x() += 100.0;
+  solver.setPositions(positions);
+  for (int s = 0; s < 10; ++s) {
+    solver.step(kStep);
+    for (const Vec3& v : solver.velocities()) ASSERT_LE(v.norm(), options.max_speed * (1.0 + 1e-12));
+  }
+  EXPECT_FALSE(solver.metrics().recovered);
+  options.max_speed = 0.0;
+  EXPECT_EQ(options.validate(), "max_speed must be > 0 m/s, got 0");
+}
+
 TEST(ClothSolver, NormalisedVariantsHangToo) {
   const int n = 10;
   SolverOptions options;

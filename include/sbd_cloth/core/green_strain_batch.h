@@ -14,6 +14,8 @@
 
 #include <sbd_cloth/core/strain_triangle.h>
 
+#include <cmath>
+
 namespace sbd_cloth {
 namespace kernel {
 
@@ -90,6 +92,7 @@ template <bool kDamped>
   using kernel::L3;
   using kernel::Lanes;
   constexpr double kMinDenominator = 1e-30;
+  constexpr double kMinAxisLength = 1e-12;
   const int count = batch.count;
   kernel::Lanes* lambda = multipliers.constraint;
 
@@ -146,20 +149,29 @@ template <bool kDamped>
   // Velocities x - x(substep start) for the Rayleigh term, current after every correction.
   auto velocity = [&](int k) __attribute__((always_inline)) { return x[k] - v[k]; };
 
-  // Stretch along material axis i: f = q0 e1 + q1 e2, (q0, q1) = column i of Q^-1, C = |f|^2 - 1.
+  // Stretch along material axis i: f = q0 e1 + q1 e2, (q0, q1) = column i of Q^-1, C = |f|^2 - 1 in tension
+  // and 2 (|f| - 1) under compression (strain_triangle.h); dC/df = scale f with scale = 2 or 2 / |f|.
   auto stretch = [&](int c, const Lanes& q0, const Lanes& q1) __attribute__((always_inline)) {
     const L3 f = q0 * (x[1] - x[0]) + q1 * (x[2] - x[0]);
     const Lanes f_squared = kernel::dot(f, f);
+    Lanes length;
+    for (int lane = 0; lane < kernel::kLanes; ++lane) length[lane] = std::sqrt(f_squared[lane]);
+    const auto compressed = f_squared < one;
+    const Lanes two = one + one;
+    // A collapsed axis (length ~ 0) has no direction: scale 0 makes the constraint unsolvable there.
+    const Lanes scale = compressed ? (length > kMinAxisLength ? two / length : zero) : two;
+    const Lanes value = compressed ? two * (length - one) : f_squared - one;
     const Lanes q01 = q0 + q1;
     const Lanes weights = w[0] * q01 * q01 + w[1] * q0 * q0 + w[2] * q1 * q1;
     Lanes rate = zero;
     if (kDamped) {
       const L3 v0 = velocity(0);
-      rate = 2.0 * kernel::dot(f, q0 * (velocity(1) - v0) + q1 * (velocity(2) - v0));
+      rate = scale * kernel::dot(f, q0 * (velocity(1) - v0) + q1 * (velocity(2) - v0));
     }
-    const Lanes delta = delta_lambda(c, f_squared - 1.0, 4.0 * f_squared * weights, rate,
+    const Lanes delta = delta_lambda(c, value, scale * scale * f_squared * weights, rate,
                                      substep.stretch_alpha_tilde, substep.stretch_gamma);
-    apply(-2.0 * q01 * delta, 2.0 * q0 * delta, 2.0 * q1 * delta, f, f, f);
+    const Lanes s = scale * delta;
+    apply((zero - q01) * s, q0 * s, q1 * s, f, f, f);
   };
   stretch(0, batch.q00, batch.q10);
   stretch(1, batch.q01, batch.q11);

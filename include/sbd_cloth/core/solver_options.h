@@ -41,8 +41,8 @@ struct BendingOptions {
   int pin_ring = 1;
   /// XPBD compliance of the spring network, m/N per unit strain, as for the stretch compliance: under a
   /// uniform strain the springs store the energy of a membrane of this compliance, at every resolution.
-  /// The default equals the membrane's stretch compliance: the ring springs carry the membrane's own stiffness
-  /// over their longer spans.
+  /// The default equals the membrane's stretch compliance: the ring springs carry the membrane's own
+  /// stiffness over their longer spans.
   double spring_compliance = 1e-4;
   /// The crossover springs and the loose k-ring springs also resist compression (bilateral distance
   /// constraints), which adds bending stiffness. Off by default: measured on a 100 x 100 cloth hanging from a
@@ -91,6 +91,11 @@ struct SolverOptions {
   double deformation_damping = 1.0;
   /// Linear air drag rate, 1/s: v *= exp(-rate h) per substep (damps rigid motion too). 0 disables.
   double air_drag = 0.1;
+
+  /// Speed limit of free vertices, m/s: faster ones are slowed to it after every substep. Nothing in cloth
+  /// handling moves this fast; the limit keeps an unstable configuration (e.g. very stiff, dense springs at
+  /// too few substeps) or a teleported grasp from pumping energy into the cloth without bound.
+  double max_speed = 100.0;
 
   // --- contact ---
   /// Distance the cloth keeps from obstacle surfaces, m.

@@ -6,6 +6,8 @@
 // Constraints (one per strain entry): C11 = S11 - 1, C22 = S22 - 1 (stretch along the material axes),
 // C12 = S12 (shear). Normalised variants (also from SBD): stretch |f_i| - 1 and shear
 // f1.f2 / (|f1||f2|), which decouples shear from stretch.
+// Our one change to SBD: a compressed axis (S_ii < 1) uses C_ii = 2 (|f_i| - 1), the C1 continuation of
+// S_ii - 1 below its rest value, whose gradient does not vanish when the axis collapses (see below).
 // Gradients (chain rule through F = P Q^-1): dS_ij/dx_k = Qinv(k-1, i) f_j + Qinv(k-1, j) f_i for k = 1, 2,
 // and dS_ij/dx_0 = -(dS_ij/dx_1 + dS_ij/dx_2).
 #pragma once
@@ -98,9 +100,20 @@ inline TriangleConstraintEval evaluateStrainConstraint(const Vec3& x0, const Vec
         }
         eval.value = length - 1.0;
         d_f = f / length;
-      } else {
-        eval.value = squared - 1.0;
+      } else if (squared >= 1.0) {
+        eval.value = squared - 1.0;  // Green strain in tension
         d_f = 2.0 * f;
+      } else {
+        // Under compression the linearisation 2 (|f| - 1): the same value and slope at |f| = 1 (C1), but a
+        // gradient that does not vanish as the axis collapses. With |f|^2 - 1 the XPBD step ~ 1 / |f| would
+        // throw a nearly collapsed triangle far past its rest shape (the SBD failure next to pins).
+        const double length = std::sqrt(squared);
+        if (length < kMinAxisLength) {
+          eval.valid = false;
+          return eval;
+        }
+        eval.value = 2.0 * (length - 1.0);
+        d_f = 2.0 * f / length;
       }
       d_f1 = component == StrainComponent::kStretchU ? d_f : Vec3::Zero();
       d_f2 = component == StrainComponent::kStretchU ? Vec3::Zero() : d_f;
