@@ -38,6 +38,9 @@ solver:
   substeps: 10
   # Gauss-Seidel iterations per substep (integer >= 1). Default: 1. Live-tunable.
   iterations: 1
+  # Speed limit of free vertices, m/s (> 0): bounds the energy an unstable setting or a teleported grasp can
+  # pump into the cloth. Default: 100.
+  max_speed: 100.0
   # Gravity [x, y, z] in the cloth frame, m/s^2 (finite). Default: [0.0, 0.0, -9.81]. Live-tunable.
   gravity: [0.0, 0.0, -9.81]
 

@@ -15,6 +15,7 @@ using XmlRpc::XmlRpcValue;
 constexpr std::pair<const char*, const char*> kOptionKeys[] = {
     {"substeps", "solver/substeps"},
     {"iterations", "solver/iterations"},
+    {"max_speed", "solver/max_speed"},
     {"gravity", "solver/gravity"},
     {"areal_density", "material/areal_density"},
     {"stretch_compliance", "material/stretch_compliance"},
@@ -205,6 +206,7 @@ SolverOptions loadSolverOptions(const ros::NodeHandle& nh) {
   SolverOptions o;
   o.substeps = readInt(nh, "solver/substeps", o.substeps, "(substeps per tick, >= 1)");
   o.iterations = readInt(nh, "solver/iterations", o.iterations, "(iterations per substep, >= 1)");
+  o.max_speed = readDouble(nh, "solver/max_speed", o.max_speed, "(> 0, in m/s)");
   const std::vector<double> gravity = readDoubleList(
       nh, "solver/gravity", 3, {o.gravity.x(), o.gravity.y(), o.gravity.z()}, "[x, y, z] in m/s^2");
   o.gravity = Vec3(gravity[0], gravity[1], gravity[2]);
