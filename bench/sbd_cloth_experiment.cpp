@@ -7,6 +7,7 @@
 //   sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,material,meshes] [--n 25,50,100]
 //                        [--models none,crossover,dihedral,isometric,adaptive,lod] [--seconds 3] [--rate 60]
 //                        [--savings-level 4] [--mesh-dir DIR] [--out DIR] [--json] [--compression-springs]
+//                        [--substeps 10] [--spring-compliance 1e-4]
 #include <sbd_cloth/core/cloth_solver.h>
 
 #include <algorithm>
@@ -47,6 +48,8 @@ struct Options {
   std::string out_dir;
   bool json = false;
   bool compression_springs = false;
+  int substeps = 0;                // 0 = the solver's default
+  double spring_compliance = 0.0;  // 0 = the solver's default
 };
 
 [[noreturn]] void usage(const std::string& problem) {
@@ -120,6 +123,12 @@ Options parseArguments(int argc, char** argv) {
       options.json = true;
     } else if (flag == "--compression-springs") {
       options.compression_springs = true;
+    } else if (flag == "--substeps") {
+      const double substeps = positiveNumber(flag, value());
+      if (substeps != std::floor(substeps)) usage("--substeps needs an integer >= 1");
+      options.substeps = static_cast<int>(substeps);
+    } else if (flag == "--spring-compliance") {
+      options.spring_compliance = positiveNumber(flag, value());
     } else {
       usage("unknown argument '" + flag + "'");
     }
@@ -223,12 +232,17 @@ Run simulate(const Scene& scene, const SolverOptions& options, const Options& ru
   return result;
 }
 
-bool g_compression_springs = false;  // --compression-springs, for every run
+// --compression-springs, --substeps and --spring-compliance, for every run.
+bool g_compression_springs = false;
+int g_substeps = 0;
+double g_spring_compliance = 0.0;
 
 SolverOptions modelOptions(BendingModel model) {
   SolverOptions options;
   options.bending.model = model;
   options.bending.compression_springs = g_compression_springs;
+  if (g_substeps > 0) options.substeps = g_substeps;
+  if (g_spring_compliance > 0.0) options.bending.spring_compliance = g_spring_compliance;
   return options;
 }
 
@@ -467,6 +481,8 @@ void meshesExperiment(const Options& options, Reporter& report) {
 int main(int argc, char** argv) {
   const Options options = parseArguments(argc, argv);
   g_compression_springs = options.compression_springs;
+  g_substeps = options.substeps;
+  g_spring_compliance = options.spring_compliance;
   Reporter report(options);
   if (!options.json) {
     std::printf(

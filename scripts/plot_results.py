@@ -41,35 +41,56 @@ def read_shape(stem_path):
     return vertices, faces, stretches
 
 
-def draw_shape(axes, stem_path, horizontal, vertical, title):
+def draw_shape(axes, stem_path, horizontal, vertical, title, limits=None):
     axes.set_xticks([])
     axes.set_yticks([])
     axes.set_aspect("equal")
-    axes.set_title(title, fontsize=8)
+    axes.set_title(title, fontsize=7)
     if not os.path.exists(stem_path + ".obj"):
         axes.text(0.5, 0.5, "not run", ha="center", va="center", transform=axes.transAxes)
         return
     vertices, faces, stretches = read_shape(stem_path)
+    if limits:
+        axes.set_xlim(*limits[0])
+        axes.set_ylim(*limits[1])
     polygons = [[(vertices[i][horizontal], vertices[i][vertical]) for i in face] for face in faces]
     # Most stretched last, so that the worst triangles are visible where the cloth overlaps itself.
     order = sorted(range(len(faces)), key=lambda t: stretches[t])
     collection = PolyCollection([polygons[t] for t in order], array=[stretches[t] for t in order],
                                 cmap=STRETCH_COLOURS, norm=STRETCH_RANGE, edgecolors="none")
     axes.add_collection(collection)
-    axes.autoscale_view()
+    if not limits:
+        axes.autoscale_view()
+
+
+def common_limits(stems, horizontal, vertical):
+    """One box around every shape, so that a cloth stretched to twice its length looks twice as long."""
+    low = [float("inf")] * 2
+    high = [float("-inf")] * 2
+    for stem in stems:
+        if not os.path.exists(stem + ".obj"):
+            continue
+        for vertex in read_shape(stem)[0]:
+            for k, axis in enumerate((horizontal, vertical)):
+                low[k] = min(low[k], vertex[axis])
+                high[k] = max(high[k], vertex[axis])
+    margin = 0.05 * max(high[0] - low[0], high[1] - low[1])
+    return [(low[0] - margin, high[0] + margin), (low[1] - margin, high[1] + margin)]
 
 
 def shape_grid(rows, shapes, experiment, sizes, output):
     models = [m for m in MODELS if any(r["model"] == m for r in rows)]
-    figure, grid = plt.subplots(len(sizes), len(models), figsize=(2.0 * len(models), 2.3 * len(sizes)),
+    figure, grid = plt.subplots(len(sizes), len(models), figsize=(2.0 * len(models), 3.0 * len(sizes)),
                                 squeeze=False)
+    stems = [os.path.join(shapes, "%s_%s_n%d" % (experiment, m, n)) for n in sizes for m in models]
+    limits = common_limits(stems, 0, 2)
     for i, n in enumerate(sizes):
         for j, model in enumerate(models):
             match = [r for r in rows if r["model"] == model and r["n"] == n]
             label = "%s, n=%d" % (model, n)
             if match:
                 label += "\nmax %.2f, degen. %d" % (match[0]["max_stretch"], match[0]["degenerate"])
-            draw_shape(grid[i][j], os.path.join(shapes, "%s_%s_n%d" % (experiment, model, n)), 0, 2, label)
+            draw_shape(grid[i][j], os.path.join(shapes, "%s_%s_n%d" % (experiment, model, n)), 0, 2, label, limits)
     colourbar = figure.colorbar(plt.cm.ScalarMappable(norm=STRETCH_RANGE, cmap=STRETCH_COLOURS),
                                 ax=grid.ravel().tolist(), shrink=0.6)
     colourbar.set_label("max edge stretch of the triangle")
