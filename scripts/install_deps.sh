@@ -16,6 +16,7 @@ packages=(
   python3-tf2-msgs python3-tf2-ros python3-tf2-geometry-msgs
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   libtinyobjloader-dev libbullet-dev
+  clang-14 libclang-rt-14-dev
   rviz xvfb imagemagick
 )
 

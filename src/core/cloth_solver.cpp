@@ -332,15 +332,18 @@ void ClothSolver::resolveContacts() {
 void ClothSolver::updateVelocities(double h) {
   const double inverse_h = 1.0 / h;
   const double drag = std::exp(-options_.air_drag * h);
-  const double max_speed_squared = options_.max_speed * options_.max_speed;
   for (std::size_t v = 0; v < positions_.size(); ++v) {
     velocities_[v] = (positions_[v] - previous_positions_[v]) * inverse_h;
-    if (inverse_masses_[v] == 0.0) continue;
-    velocities_[v] *= drag;
-    const double speed_squared = velocities_[v].squaredNorm();
-    if (speed_squared > max_speed_squared) velocities_[v] *= options_.max_speed / std::sqrt(speed_squared);
+    if (inverse_masses_[v] > 0.0) velocities_[v] *= drag;
   }
   if (options_.deformation_damping > 0.0) applyDeformationDamping(h);
+  // Last, so that nothing after it speeds a vertex up again.
+  const double max_speed_squared = options_.max_speed * options_.max_speed;
+  for (std::size_t v = 0; v < positions_.size(); ++v) {
+    const double speed_squared = velocities_[v].squaredNorm();
+    if (inverse_masses_[v] > 0.0 && speed_squared > max_speed_squared)
+      velocities_[v] *= options_.max_speed / std::sqrt(speed_squared);
+  }
 }
 
 // Mueller et al. 2007, "Position Based Dynamics", section 3.5: velocities move towards the best-fit rigid

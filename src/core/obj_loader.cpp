@@ -155,6 +155,15 @@ ClothMesh loadObjMesh(const std::string& path, double scale, const Vec3& origin)
   }
   std::vector<std::array<Vec2, 3>> corner_uvs;
   bool every_corner_has_uv = true;
+  // The scan above and tinyobjloader split lines differently on odd bytes (a fuzzer found a file where they
+  // disagreed), so tinyobjloader's indices are checked again before they are used.
+  const std::size_t texcoord_count = attrib.texcoords.size() / 2;
+  auto checkIndex = [&path](int index, std::size_t count, const char* what) {
+    if (index < 0 || static_cast<std::size_t>(index) >= count) {
+      throw MeshError(path + ": a face refers to " + what + " " + std::to_string(index + 1) + " of " +
+                      std::to_string(count));
+    }
+  };
   for (const tinyobj::shape_t& shape : shapes) {
     const std::vector<tinyobj::index_t>& indices = shape.mesh.indices;
     for (std::size_t corner = 0; corner + 2 < indices.size(); corner += 3) {
@@ -162,10 +171,12 @@ ClothMesh loadObjMesh(const std::string& path, double scale, const Vec3& origin)
       std::array<Vec2, 3> uv;
       for (int k = 0; k < 3; ++k) {
         const tinyobj::index_t& index = indices[corner + k];
+        checkIndex(index.vertex_index, vertex_count, "vertex");
         tri[k] = index.vertex_index;
         if (index.texcoord_index < 0) {
           every_corner_has_uv = false;
         } else {
+          checkIndex(index.texcoord_index, texcoord_count, "texture coordinate");
           const auto t = static_cast<std::size_t>(index.texcoord_index);
           uv[k] = Vec2(attrib.texcoords[2 * t], attrib.texcoords[2 * t + 1]);
         }

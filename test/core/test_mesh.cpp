@@ -127,6 +127,13 @@ TEST(ObjMesh, BrokenFilesNameFileLineAndElement) {
                   "mesh/scale: must be a positive number, got 0");
 }
 
+// Found by fuzz_obj_loader: binary bytes inside lines made the line scan and tinyobjloader disagree, and a
+// texture-coordinate index nobody had checked was read past the end of an empty array.
+TEST(ObjMesh, FuzzFoundTextureIndexBeyondTheTextureCoordinatesIsRefused) {
+  expectMeshError([] { loadObjMesh(kData + "/fuzz_texcoord_index.obj"); },
+                  kData + "/fuzz_texcoord_index.obj: a face refers to texture coordinate 3 of 0");
+}
+
 TEST(InlineMesh, BuildsTwoTriangleSquareWithUvs) {
   const ClothMesh mesh =
       makeInlineMesh({0, 0, 0, 2, 0, 0, 2, 2, 0, 0, 2, 0}, {0, 1, 2, 0, 2, 3}, {0, 0, 1, 0, 1, 1, 0, 1});

@@ -9,17 +9,30 @@
 #include <cstring>
 #include <new>
 
-// Counts heap allocations so a test can check that stepping allocates nothing.
+// Counts heap allocations so a test can check that stepping allocates nothing. Every form of the ordinary
+// operators is replaced, so that each allocation and its release go through the same malloc / free pair (the
+// standard library's nothrow new in std::stable_sort met the replaced delete otherwise; AddressSanitizer
+// reported the mismatch).
 namespace {
 std::atomic<long> allocation_count{0};
+void* countedAllocation(std::size_t size) noexcept {
+  ++allocation_count;
+  return std::malloc(size == 0 ? 1 : size);
+}
 }  // namespace
 void* operator new(std::size_t size) {
-  ++allocation_count;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  if (void* p = countedAllocation(size)) return p;
   throw std::bad_alloc();
 }
+void* operator new[](std::size_t size) { return operator new(size); }
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept { return countedAllocation(size); }
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept { return countedAllocation(size); }
 void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 namespace sbd_cloth {
 namespace {

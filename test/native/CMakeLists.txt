@@ -1,0 +1,94 @@
+# Native checks outside catkin (scripts/native_checks.sh runs them as part of scripts/test.sh):
+#  - the ROS-free core and its gtests built with AddressSanitizer and UndefinedBehaviorSanitizer, failing on the
+#    first report (-fno-sanitize-recover=all);
+#  - libFuzzer targets (clang only) for the OBJ loader, the inline mesh parameters and the command checks, each
+#    replaying its committed corpus and then fuzzing for SBD_CLOTH_FUZZ_SECONDS.
+cmake_minimum_required(VERSION 3.10)
+project(sbd_cloth_native_checks CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+set(SBD_CLOTH_FUZZ_SECONDS 10 CACHE STRING "Seconds each fuzz target runs in its test, after its corpus")
+# The catkin build's generated message headers (ClothCommand.h), for the command target.
+set(SBD_CLOTH_MESSAGE_INCLUDE "" CACHE PATH "devel/include of the catkin workspace")
+
+get_filename_component(REPO "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
+find_package(Eigen3 REQUIRED)
+find_package(tinyobjloader CONFIG REQUIRED)
+find_package(GTest REQUIRED)
+enable_testing()
+
+set(CORE_SOURCES
+  ${REPO}/src/core/mesh.cpp
+  ${REPO}/src/core/obj_loader.cpp
+  ${REPO}/src/core/topology.cpp
+  ${REPO}/src/core/metrics.cpp
+  ${REPO}/src/core/obstacles.cpp
+  ${REPO}/src/core/solver_options.cpp
+  ${REPO}/src/core/bending.cpp
+  ${REPO}/src/core/cloth_solver.cpp
+)
+set(SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+
+# --- sanitized core and core gtests --------------------------------------------------------------------------
+add_library(core_sanitized STATIC ${CORE_SOURCES})
+target_include_directories(core_sanitized PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
+target_link_libraries(core_sanitized PRIVATE tinyobjloader::tinyobjloader)
+target_compile_options(core_sanitized PUBLIC ${SANITIZERS} -Wno-psabi)
+target_link_options(core_sanitized PUBLIC ${SANITIZERS})
+
+foreach(core_test test_mesh test_topology test_strain_triangle test_obstacles test_metrics test_solver test_bending test_extremes)
+  add_executable(${core_test}_sanitized ${REPO}/test/core/${core_test}.cpp)
+  target_link_libraries(${core_test}_sanitized core_sanitized GTest::gtest_main)
+  target_compile_definitions(${core_test}_sanitized PRIVATE SBD_CLOTH_TEST_DATA="${REPO}/test/data")
+  add_test(NAME ${core_test}_sanitized COMMAND ${core_test}_sanitized)
+  set_tests_properties(${core_test}_sanitized PROPERTIES
+    WORKING_DIRECTORY ${REPO}/test/data
+    # Any sanitizer report fails the test, even one gtest would not notice.
+    FAIL_REGULAR_EXPRESSION "ERROR: AddressSanitizer|runtime error:|ERROR: LeakSanitizer"
+    ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+endforeach()
+
+# --- fuzz targets (clang's libFuzzer) -------------------------------------------------------------------------
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  set(FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_library(core_fuzz STATIC ${CORE_SOURCES})
+  target_include_directories(core_fuzz PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
+  target_link_libraries(core_fuzz PRIVATE tinyobjloader::tinyobjloader)
+  target_compile_options(core_fuzz PUBLIC ${FUZZ_FLAGS})
+
+  set(FUZZ_TARGETS fuzz_obj_loader fuzz_inline_mesh)
+  if(SBD_CLOTH_MESSAGE_INCLUDE)
+    list(APPEND FUZZ_TARGETS fuzz_commands)
+  else()
+    message(STATUS "sbd_cloth: no SBD_CLOTH_MESSAGE_INCLUDE, fuzz_commands is not built")
+  endif()
+  foreach(target ${FUZZ_TARGETS})
+    add_executable(${target} ${REPO}/test/fuzz/${target}.cpp)
+    target_link_libraries(${target} core_fuzz)
+    target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+  endforeach()
+  if(SBD_CLOTH_MESSAGE_INCLUDE)
+    target_sources(fuzz_commands PRIVATE ${REPO}/src/ros/commands.cpp)
+    # Only the generated message structs and their ROS headers (Debian's, under /usr/include); no ROS library.
+    target_include_directories(fuzz_commands PRIVATE ${SBD_CLOTH_MESSAGE_INCLUDE})
+    target_link_libraries(fuzz_commands rostime)
+  endif()
+
+  # Each target: its committed corpus (every past finding is kept there, so it is replayed on every run), then
+  # new inputs for SBD_CLOTH_FUZZ_SECONDS into a scratch corpus in the build folder.
+  foreach(target ${FUZZ_TARGETS})
+    string(REPLACE "fuzz_" "" corpus ${target})
+    set(scratch ${CMAKE_CURRENT_BINARY_DIR}/corpus_${corpus})
+    file(MAKE_DIRECTORY ${scratch})
+    add_test(NAME ${target}
+             COMMAND ${target} -max_total_time=${SBD_CLOTH_FUZZ_SECONDS} -max_len=4096 -rss_limit_mb=2048
+                     -timeout=10 -print_final_stats=1 ${scratch} ${REPO}/test/fuzz/corpus/${corpus})
+    set_tests_properties(${target} PROPERTIES
+      TIMEOUT 600
+      ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+  endforeach()
+endif()
