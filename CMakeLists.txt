@@ -147,6 +147,12 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/ros/node_rates.test DEPENDENCIES test_node sbd_cloth_node)
   add_rostest(test/ros/node_grasp.test DEPENDENCIES test_node sbd_cloth_node)
   add_rostest(test/ros/node_sim_time.test DEPENDENCIES test_node sbd_cloth_node)
+  # Extreme inputs to the running node (issue 7): a grasp frame teleported 10 m, two corners pulled 10 m apart,
+  # gravity 1000 m/s^2 (test/ros/test_extreme.py).
+  add_rostest(test/ros/node_extreme_grasp.test DEPENDENCIES sbd_cloth_node ${PROJECT_NAME}_generate_messages_py)
+  add_rostest(test/ros/node_extreme_gravity.test DEPENDENCIES sbd_cloth_node ${PROJECT_NAME}_generate_messages_py)
+  # 60 s soak run on a 64 x 64 cloth (test/ros/soak.py; scripts/soak.sh SECONDS for longer runs).
+  add_rostest(test/ros/soak.test DEPENDENCIES sbd_cloth_node ${PROJECT_NAME}_generate_messages_py)
   # Command checks, selection and application without ROS communication (no master).
   catkin_add_gtest(test_commands test/ros/test_commands.cpp)
   target_link_libraries(test_commands sbd_cloth_ros ${GTEST_MAIN_LIBRARIES})
