@@ -32,6 +32,9 @@ mesh:
   # Plane of the grid: xy (lying flat, second axis +y) or xz (hanging, second axis pointing down -z).
   # Default: xy.
   plane: xz
+  # Largest vertex count the node builds (integer >= 1); a larger mesh is refused at start-up (a grid before it is
+  # built). Default: 250000 (a 500 x 500 lod cloth starts in about 8 s with about 1 GB; see README "Limits").
+  max_vertices: 250000
 
 solver:
   # Substeps per tick (integer >= 1); more = stiffer and more accurate, linear cost. Default: 10. Live-tunable.

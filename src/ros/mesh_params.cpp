@@ -63,7 +63,7 @@ std::vector<std::string> unusedKeyWarnings(const ros::NodeHandle& nh, const Mesh
   std::vector<std::string> warnings;
   for (auto it = mesh.begin(); it != mesh.end(); ++it) {
     const std::string& key = it->first;
-    if (key == "type" || std::find(type.keys.begin(), type.keys.end(), key) != type.keys.end()) continue;
+    if (key == "type" || key == "max_vertices" || std::find(type.keys.begin(), type.keys.end(), key) != type.keys.end()) continue;
     warnings.push_back(fullKey(nh, "mesh/" + key) + " is not used by mesh/type '" + type.name +
                        "' (it reads " + joinQuoted(type.keys) + "); ignored");
   }
@@ -85,6 +85,25 @@ GridPlane readPlane(const ros::NodeHandle& nh) {
                        "'");
 }
 
+/// mesh/max_vertices: the largest mesh the node builds (an integer >= 1).
+long long readMaxVertices(const ros::NodeHandle& nh) {
+  const int limit = readInt(nh, "mesh/max_vertices", kDefaultMaxVertices, "(>= 1, the largest vertex count)");
+  if (limit < 1) {
+    throw ParameterError(fullKey(nh, "mesh/max_vertices") + ": expected an integer >= 1 (the largest vertex "
+                         "count), got " + std::to_string(limit));
+  }
+  return limit;
+}
+
+/// Refuses a mesh of `count` vertices above mesh/max_vertices, before anything large is built.
+void checkVertexCount(const ros::NodeHandle& nh, long long count, long long limit, const std::string& what) {
+  if (count <= limit) return;
+  throw ParameterError(fullKey(nh, "mesh/max_vertices") + ": expected a mesh of at most " +
+                       std::to_string(limit) + " vertices, got " + std::to_string(count) + " (" + what +
+                       "); raise mesh/max_vertices to simulate it (start-up time and memory grow faster than "
+                       "the vertex count, see README \"Limits and failure behaviour\")");
+}
+
 void loadGrid(const ros::NodeHandle& nh, LoadedMesh* loaded) {
   GridSpec spec;
   const std::vector<double> size =
@@ -97,6 +116,11 @@ void loadGrid(const ros::NodeHandle& nh, LoadedMesh* loaded) {
   spec.ny = resolution[1];
   spec.origin = readOrigin(nh);
   spec.plane = readPlane(nh);
+  // Checked before the grid is built: a 10^6-vertex grid alone takes seconds and hundreds of MB.
+  if (spec.nx >= 2 && spec.ny >= 2) {
+    checkVertexCount(nh, static_cast<long long>(spec.nx) * spec.ny, readMaxVertices(nh),
+                     "grid " + std::to_string(spec.nx) + " x " + std::to_string(spec.ny));
+  }
   loaded->mesh = makeGridMesh(spec);
 
   std::ostringstream description;
@@ -197,6 +221,10 @@ LoadedMesh loadMeshParameters(const ros::NodeHandle& nh) {
   } catch (const MeshError& error) {
     throw qualify(error, mesh_key);
   }
+  // OBJ and inline meshes are only counted once read (the file or the parameter list is read whole anyway);
+  // still before the solver, which is the large part.
+  checkVertexCount(nh, static_cast<long long>(loaded.mesh.vertexCount()), readMaxVertices(nh),
+                   std::string(type.name) + " mesh");
   for (const std::string& warning : meshWarnings(loaded.mesh)) {
     loaded.warnings.push_back(mesh_key + ": " + warning);
   }

@@ -32,15 +32,18 @@ def node_binary():
 
 class BrokenConfigTest(unittest.TestCase):
 
-    def run_refused(self, name, expected_error):
-        """Runs the node as `name`; asserts exit code 1, `expected_error` in its output and no markers."""
+    def run_refused(self, name, expected_error, max_seconds=EXIT_TIMEOUT):
+        """Runs the node as `name`; asserts exit code 1 within `max_seconds`, `expected_error` in its output and
+        no markers."""
         received = []
         subscriber = rospy.Subscriber('/%s/markers' % name, MarkerArray, received.append)
         try:
             process = subprocess.Popen([node_binary(), '__name:=' + name], stdout=subprocess.PIPE,
                                        stderr=subprocess.STDOUT, env=os.environ.copy())
+            started = time.monotonic()
             try:
                 output, _ = process.communicate(timeout=EXIT_TIMEOUT)
+                elapsed = time.monotonic() - started
             except subprocess.TimeoutExpired:
                 process.send_signal(signal.SIGINT)  # roscpp: SIGINT, so that the output is flushed
                 output, _ = process.communicate(timeout=5.0)
@@ -53,6 +56,7 @@ class BrokenConfigTest(unittest.TestCase):
         self.assertEqual(process.returncode, 1, 'exit code %d, output:\n%s' % (process.returncode, text))
         self.assertIn(expected_error, text)
         self.assertEqual(received, [], '%s published markers with a broken config' % name)
+        self.assertLess(elapsed, max_seconds, '%s took %.1f s to refuse its config' % (name, elapsed))
 
     def test_triangle_index_out_of_range(self):
         self.run_refused('broken_cloth', '/broken_cloth/mesh/triangles: triangle 1 has vertex index 7, '
@@ -115,6 +119,19 @@ class BrokenConfigTest(unittest.TestCase):
     def test_zero_publish_rate(self):
         self.run_refused('broken_publish_rate',
                          '/broken_publish_rate/publish_rate: expected a finite number > 0 (Hz), got 0')
+
+    def test_zero_rate(self):
+        self.run_refused('broken_rate_zero', '/broken_rate_zero/rate: expected a finite number > 0 (Hz), got 0')
+
+    def test_a_million_vertices_are_refused_quickly(self):
+        # Refused before the grid is built: a 10^6-vertex lod cloth took about 100 s and 6.9 GB to start here.
+        self.run_refused('broken_max_vertices',
+                         '/broken_max_vertices/mesh/max_vertices: expected a mesh of at most 250000 vertices, got '
+                         '1002001 (grid 1001 x 1001); raise mesh/max_vertices to simulate it', max_seconds=5.0)
+
+    def test_max_vertices_below_one(self):
+        self.run_refused('broken_max_vertices_zero', '/broken_max_vertices_zero/mesh/max_vertices: expected an '
+                                                     'integer >= 1 (the largest vertex count), got 0')
 
 
 if __name__ == '__main__':

@@ -205,6 +205,37 @@ TEST_F(MeshParamsTest, InlineWithoutVertices) {
   EXPECT_EQ(loadError(), "/mesh/vertices: required when mesh/type is 'inline', but it is not set");
 }
 
+TEST_F(MeshParamsTest, GridAboveMaxVerticesIsRefusedBeforeItIsBuilt) {
+  set("mesh/resolution", list({1001, 1001}));
+  EXPECT_EQ(loadError(),
+            "/mesh/max_vertices: expected a mesh of at most 250000 vertices, got 1002001 (grid 1001 x 1001); raise "
+            "mesh/max_vertices to simulate it (start-up time and memory grow faster than the vertex count, see "
+            "README \"Limits and failure behaviour\")");
+  set("mesh/resolution", list({500, 500}));  // exactly the default limit: accepted
+  set("mesh/max_vertices", 249999);
+  EXPECT_NE(loadError().find("expected a mesh of at most 249999 vertices, got 250000 (grid 500 x 500)"),
+            std::string::npos);
+}
+
+TEST_F(MeshParamsTest, MaxVerticesAppliesToInlineMeshesAndIsNotAnUnusedKey) {
+  set("mesh/type", "inline");
+  set("mesh/vertices", list({0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0}));
+  set("mesh/triangles", list({0, 1, 2, 0, 2, 3}));
+  set("mesh/max_vertices", 4);
+  EXPECT_TRUE(loadMeshParameters(nh_).warnings.empty());
+  set("mesh/max_vertices", 3);
+  EXPECT_NE(loadError().find("/mesh/max_vertices: expected a mesh of at most 3 vertices, got 4 (inline mesh)"),
+            std::string::npos);
+}
+
+TEST_F(MeshParamsTest, MaxVerticesMustBeAPositiveInteger) {
+  set("mesh/max_vertices", 0);
+  EXPECT_EQ(loadError(), "/mesh/max_vertices: expected an integer >= 1 (the largest vertex count), got 0");
+  set("mesh/max_vertices", 2.5);
+  EXPECT_EQ(loadError(), "/mesh/max_vertices: expected an integer (>= 1, the largest vertex count), got the "
+                         "number 2.5");
+}
+
 TEST(ResolveMeshPath, PackageUrl) {
   EXPECT_EQ(resolveMeshPath("package://sbd_cloth/test/ros/data/square_2x2.obj", "key"),
             ros::package::getPath("sbd_cloth") + "/test/ros/data/square_2x2.obj");

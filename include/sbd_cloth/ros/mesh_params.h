@@ -8,6 +8,8 @@
 //   obj:    mesh/file path or package://<package>/<path> (required); mesh/scale (default 1); mesh/origin
 //   inline: mesh/vertices (3 numbers per vertex, m); mesh/triangles (3 indices per triangle);
 //           mesh/uvs (optional, 2 numbers per vertex)
+//   every type: mesh/max_vertices (default kDefaultMaxVertices): a larger mesh is refused (a grid before it is
+//           built, an OBJ or inline mesh once read), before the solver is built
 // Every error message starts with the full parameter key and says what was expected and what was given.
 #pragma once
 
@@ -19,6 +21,10 @@
 #include <vector>
 
 namespace sbd_cloth {
+
+/// Default of mesh/max_vertices. Measured here with the default lod bending: a 500 x 500 grid starts in about
+/// 8 s with 0.95 GB peak RSS; 1000 x 1000 took about 100 s and 6.9 GB peak (4.6 GB running, 24 s per tick).
+constexpr int kDefaultMaxVertices = 250000;
 
 /// A mesh built from parameters, with what to tell the user about it.
 struct LoadedMesh {
@@ -33,7 +39,7 @@ struct LoadedMesh {
 
 /// Reads mesh/* from nh and builds the mesh. Defaults: a 20 x 20 grid of 1 x 1 m lying in the xy plane.
 /// \throw ParameterError on a wrong type, length or value of a key (unknown mesh/type or mesh/plane, missing
-///        mesh/file, unknown package in a package:// URL).
+///        mesh/file, unknown package in a package:// URL), or a mesh of more than mesh/max_vertices vertices.
 /// \throw MeshError from the core loaders, with the message qualified by the full key (for example
 ///        "/sbd_cloth/mesh/triangles: triangle 1 has vertex index 7, but there are only 4 vertices").
 LoadedMesh loadMeshParameters(const ros::NodeHandle& nh);
