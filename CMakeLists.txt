@@ -147,12 +147,18 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/ros/node_rates.test DEPENDENCIES test_node sbd_cloth_node)
   add_rostest(test/ros/node_grasp.test DEPENDENCIES test_node sbd_cloth_node)
   add_rostest(test/ros/node_sim_time.test DEPENDENCIES test_node sbd_cloth_node)
+  # Python rostests that import this package's messages: ctest runs them in catkin's cached environment, whose
+  # PYTHONPATH lacks the devel space when it did not exist yet at the first configure (a fresh clone), so the
+  # .test files put it on the test node's PYTHONPATH (arg python_path).
+  set(_python_path "python_path:=${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION}")
   # Extreme inputs to the running node (issue 7): a grasp frame teleported 10 m, two corners pulled 10 m apart,
   # gravity 1000 m/s^2 (test/ros/test_extreme.py).
-  add_rostest(test/ros/node_extreme_grasp.test DEPENDENCIES sbd_cloth_node ${PROJECT_NAME}_generate_messages_py)
-  add_rostest(test/ros/node_extreme_gravity.test DEPENDENCIES sbd_cloth_node ${PROJECT_NAME}_generate_messages_py)
+  add_rostest(test/ros/node_extreme_grasp.test ARGS ${_python_path}
+              DEPENDENCIES sbd_cloth_node ${PROJECT_NAME}_generate_messages_py)
+  add_rostest(test/ros/node_extreme_gravity.test ARGS ${_python_path}
+              DEPENDENCIES sbd_cloth_node ${PROJECT_NAME}_generate_messages_py)
   # 60 s soak run on a 64 x 64 cloth (test/ros/soak.py; scripts/soak.sh SECONDS for longer runs).
-  add_rostest(test/ros/soak.test DEPENDENCIES sbd_cloth_node ${PROJECT_NAME}_generate_messages_py)
+  add_rostest(test/ros/soak.test ARGS ${_python_path} DEPENDENCIES sbd_cloth_node ${PROJECT_NAME}_generate_messages_py)
   # Command checks, selection and application without ROS communication (no master).
   catkin_add_gtest(test_commands test/ros/test_commands.cpp)
   target_link_libraries(test_commands sbd_cloth_ros ${GTEST_MAIN_LIBRARIES})
