@@ -236,9 +236,14 @@ class GraspExtremeTest(NodeFixture):
         answer = self.command(ClothCommand(action=ClothCommand.RELEASE, grasp_id=''))
         self.assertTrue(answer.success, answer.message)
         self.wait_ticks(int(3 * self.rate))
+        # Released after a 150x stretch, the cloth springs back while it falls. 3 s after the release its max
+        # stretch was 1.41 in one run and 1.66 in another, so wait (bounded) until it is below 1.5 instead of
+        # checking at a fixed time.
+        self.wait_for(lambda: self.latest().max_stretch < 1.5, 'the released cloth contracting below 1.5',
+                      timeout=15.0)
         states = self.check_states(since)
         end = self.latest()
-        self.report('corners %.2f m apart (cloth %.2f m wide): max stretch %.1f, grasp forces %s N; 3 s after '
+        self.report('corners %.2f m apart (cloth %.2f m wide): max stretch %.1f, grasp forces %s N; after '
                     'RELEASE max stretch %.3f' % (span, width, held.max_stretch,
                                                   ['%.3g' % f for f in forces], end.max_stretch))
         self.assertGreater(held.max_stretch, 5.0, 'the cloth was not stretched: were the corners pulled?')
