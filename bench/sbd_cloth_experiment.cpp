@@ -58,7 +58,7 @@ struct Options {
       "sbd_cloth_experiment: %s\nusage: sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,"
       "material,meshes] [--n 25,50,100] [--models none,crossover,dihedral,isometric,adaptive,lod] "
       "[--seconds 3] [--rate 60] [--savings-level 4] [--mesh-dir DIR] [--out DIR] [--json] "
-      "[--compression-springs]\n",
+      "[--compression-springs] [--substeps 10] [--spring-compliance 1e-4]\n",
       problem.c_str());
   std::exit(2);
 }
@@ -232,17 +232,14 @@ Run simulate(const Scene& scene, const SolverOptions& options, const Options& ru
   return result;
 }
 
-// --compression-springs, --substeps and --spring-compliance, for every run.
-bool g_compression_springs = false;
-int g_substeps = 0;
-double g_spring_compliance = 0.0;
-
-SolverOptions modelOptions(BendingModel model) {
+/// The solver options of one run: defaults, the model, and --compression-springs, --substeps and
+/// --spring-compliance, which apply to every run.
+SolverOptions modelOptions(BendingModel model, const Options& run) {
   SolverOptions options;
   options.bending.model = model;
-  options.bending.compression_springs = g_compression_springs;
-  if (g_substeps > 0) options.substeps = g_substeps;
-  if (g_spring_compliance > 0.0) options.bending.spring_compliance = g_spring_compliance;
+  options.bending.compression_springs = run.compression_springs;
+  if (run.substeps > 0) options.substeps = run.substeps;
+  if (run.spring_compliance > 0.0) options.bending.spring_compliance = run.spring_compliance;
   return options;
 }
 
@@ -355,7 +352,7 @@ void hangCornerExperiment(const Options& options, Reporter& report) {
               "grid",
               n,
               scene.mesh.vertexCount(),
-              simulate(scene, modelOptions(model), options),
+              simulate(scene, modelOptions(model, options), options),
               {}};
       writeShape(options, "hang_corner_" + row.model + "_n" + std::to_string(n), scene, row.run);
       report.add(row);
@@ -381,9 +378,9 @@ void drapeExperiment(const Options& options, Reporter& report) {
     const Scene strip = cantilever(n);
     for (BendingModel model : options.models) {
       Row row{"drape", modelName(model),           "grid",
-              n,       curtain.mesh.vertexCount(), simulate(curtain, modelOptions(model), options),
+              n,       curtain.mesh.vertexCount(), simulate(curtain, modelOptions(model, options), options),
               {}};
-      const Run cantilever_run = simulate(strip, modelOptions(model), options);
+      const Run cantilever_run = simulate(strip, modelOptions(model, options), options);
       row.extra = {{"sag", row.run.probe_drop}, {"tip_droop", cantilever_run.probe_drop}};
       sags[model].push_back(row.run.probe_drop);
       droops[model].push_back(cantilever_run.probe_drop);
@@ -414,8 +411,8 @@ void lodSavingsExperiment(const Options& options, Reporter& report) {
                  {"spring saving", "shape rms / size"});
   for (int n : options.sizes) {
     const Scene scene = twoCornerDrape(n);
-    SolverOptions adaptive = modelOptions(BendingModel::kAdaptive);
-    SolverOptions lod = modelOptions(BendingModel::kLod);
+    SolverOptions adaptive = modelOptions(BendingModel::kAdaptive, options);
+    SolverOptions lod = modelOptions(BendingModel::kLod, options);
     adaptive.bending.loose_level = lod.bending.loose_level = options.savings_level;
     const Run adaptive_run = simulate(scene, adaptive, options);
     const Run lod_run = simulate(scene, lod, options);
@@ -447,7 +444,7 @@ void materialExperiment(const Options& options, Reporter& report) {
   for (BendingModel model : options.models) {
     if (model == BendingModel::kNone) continue;
     for (double factor : {0.1, 0.316, 1.0, 3.16, 10.0}) {
-      SolverOptions scaled = modelOptions(model);
+      SolverOptions scaled = modelOptions(model, options);
       scaled.bending.spring_compliance *= factor;
       scaled.bending.bending_compliance *= factor;
       Row row{"material", modelName(model),           "grid",
@@ -467,7 +464,7 @@ void meshesExperiment(const Options& options, Reporter& report) {
     const Scene scene = meshScene(options.mesh_dir, file);
     for (BendingModel model : options.models) {
       Row row{"meshes", modelName(model),         file,
-              0,        scene.mesh.vertexCount(), simulate(scene, modelOptions(model), options),
+              0,        scene.mesh.vertexCount(), simulate(scene, modelOptions(model, options), options),
               {}};
       const std::string stem = std::string(file).substr(0, std::string(file).rfind('.'));
       writeShape(options, "meshes_" + row.model + "_" + stem, scene, row.run);
@@ -480,15 +477,14 @@ void meshesExperiment(const Options& options, Reporter& report) {
 
 int main(int argc, char** argv) {
   const Options options = parseArguments(argc, argv);
-  g_compression_springs = options.compression_springs;
-  g_substeps = options.substeps;
-  g_spring_compliance = options.spring_compliance;
   Reporter report(options);
   if (!options.json) {
+    const SolverOptions used = modelOptions(BendingModel::kLod, options);
     std::printf(
-        "# sbd_cloth_experiment: %.2f s at %.0f Hz per run, default solver options (10 substeps x 1 "
-        "iteration)\n",
-        options.seconds, options.rate);
+        "# sbd_cloth_experiment: %.2f s at %.0f Hz per run, %d substeps x %d iteration, spring compliance "
+        "%g m/N, %s springs, other solver options at their defaults\n",
+        options.seconds, options.rate, used.substeps, used.iterations, used.bending.spring_compliance,
+        used.bending.compression_springs ? "bilateral" : "tension-only");
   }
   try {
     for (const std::string& experiment : options.experiments) {
