@@ -87,6 +87,14 @@ class NodeTest : public ::testing::Test {
     return states_.back();
   }
 
+  /// The first ~state of a tick at or after ROS time `time`. After a command's response, states of earlier
+  /// ticks may still be queued; a state stamped after the response comes from a tick that had applied it.
+  ClothState stateFrom(const ros::Time& time) {
+    EXPECT_TRUE(waitFor([&] { return !states_.empty() && states_.back().header.stamp >= time; }))
+        << "no ~state stamped after " << time;
+    return states_.back();
+  }
+
   sbd_cloth::Command::Response call(const ClothCommand& command) {
     sbd_cloth::Command srv;
     srv.request.command = command;
@@ -266,7 +274,7 @@ TEST_F(CommandsTest, PinKeepsAVertexStill) {
   const sbd_cloth::Command::Response unpinned = call(byVertices(ClothCommand::UNPIN, {24}));
   ASSERT_TRUE(unpinned.success) << unpinned.message;
   EXPECT_TRUE(contains(unpinned.vertices, 24));
-  EXPECT_FALSE(contains(nextState().pinned, 24));
+  EXPECT_FALSE(contains(stateFrom(ros::Time::now()).pinned, 24));
 }
 
 TEST_F(CommandsTest, EveryBadCommandIsRefusedWithAMessage) {
@@ -325,7 +333,7 @@ TEST_F(CommandsTest, EveryBadCommandIsRefusedWithAMessage) {
   expectRefused(release, "unknown grasp_id 'g1' to RELEASE (no active grasp)");
 
   // Nothing changed, and the node still runs.
-  const ClothState after = nextState();
+  const ClothState after = stateFrom(ros::Time::now());
   EXPECT_EQ(after.pinned, before.pinned);
   EXPECT_TRUE(after.grasp_ids.empty());
   EXPECT_GT(after.sim_time, before.sim_time);
@@ -354,7 +362,7 @@ TEST_F(CommandsTest, PointInAnotherFrameIsTransformedWithTf) {
   })) << response.message;
   EXPECT_TRUE(contains(response.vertices, 4));
   EXPECT_FALSE(contains(response.vertices, 0));
-  EXPECT_FALSE(contains(nextState().pinned, 4));
+  EXPECT_FALSE(contains(stateFrom(ros::Time::now()).pinned, 4));
 }
 
 TEST_F(CommandsTest, TopicCommandsAreAppliedAndBadOnesIgnored) {
