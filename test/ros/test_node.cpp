@@ -95,6 +95,17 @@ class NodeTest : public ::testing::Test {
     return states_.back();
   }
 
+  /// Calls `command` until it is accepted (bounded), for commands that name a tf frame the test has just
+  /// started to publish: it reaches the node's tf listener a little later. The caller asserts success.
+  sbd_cloth::Command::Response callUntilAccepted(const ClothCommand& command) {
+    sbd_cloth::Command::Response response;
+    waitFor([&] {
+      response = call(command);
+      return response.success;
+    });
+    return response;
+  }
+
   sbd_cloth::Command::Response call(const ClothCommand& command) {
     sbd_cloth::Command srv;
     srv.request.command = command;
@@ -354,12 +365,9 @@ TEST_F(CommandsTest, PointInAnotherFrameIsTransformedWithTf) {
   ClothCommand unpin;
   unpin.action = ClothCommand::UNPIN;
   unpin.header.frame_id = "shifted";
-  sbd_cloth::Command::Response response;
   // The static transform reaches the node's tf listener shortly after it is sent.
-  ASSERT_TRUE(waitFor([&] {
-    response = call(unpin);
-    return response.success;
-  })) << response.message;
+  const sbd_cloth::Command::Response response = callUntilAccepted(unpin);
+  ASSERT_TRUE(response.success) << response.message;
   EXPECT_TRUE(contains(response.vertices, 4));
   EXPECT_FALSE(contains(response.vertices, 0));
   EXPECT_FALSE(contains(stateFrom(ros::Time::now()).pinned, 4));
@@ -438,11 +446,8 @@ TEST_F(GraspTest, GraspFollowsTheFrameCarriesTheWeightAndReleaseLetsGo) {
   ClothCommand grasp = byVertices(ClothCommand::GRASP, std::vector<int32_t>(top_row.begin(), top_row.end()));
   grasp.grasp_id = "left_hand";
   grasp.follow_frame = "gripper";
-  sbd_cloth::Command::Response response;
-  ASSERT_TRUE(waitFor([&] {
-    response = call(grasp);
-    return response.success;
-  })) << response.message;
+  const sbd_cloth::Command::Response response = callUntilAccepted(grasp);
+  ASSERT_TRUE(response.success) << response.message;
   for (const int v : top_row) EXPECT_TRUE(contains(response.vertices, v)) << "vertex " << v;
   const std::vector<int32_t> held = response.vertices;
 
@@ -503,11 +508,8 @@ TEST_F(GraspTest, AGraspWhoseFrameDisappearsHoldsItsLastPose) {
   ClothCommand grasp = byVertices(ClothCommand::GRASP, {4});
   grasp.grasp_id = "lost";
   grasp.follow_frame = "gripper";
-  sbd_cloth::Command::Response response;
-  ASSERT_TRUE(waitFor([&] {
-    response = call(grasp);
-    return response.success;
-  })) << response.message;
+  const sbd_cloth::Command::Response response = callUntilAccepted(grasp);
+  ASSERT_TRUE(response.success) << response.message;
   ros::Subscriber log_sub = nh_.subscribe("/rosout", 100, &GraspTest::onLog, static_cast<GraspTest*>(this));
   const ClothState held = nextState(2);
   broadcast_gripper_ =
