@@ -6,9 +6,16 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-# -Wno-psabi: the solver's four-double vector type (green_strain_batch.h) has a different calling convention
-# with and without AVX; every function taking it is always_inline, so no call crosses that boundary.
-set(SBD_CLOTH_WARNINGS -Wall -Wextra -Wpedantic -Wno-psabi)
+set(SBD_CLOTH_WARNINGS -Wall -Wextra -Wpedantic)
+# The solver's kernels in SIMD lanes (GCC/Clang vector types, compiled for AVX2 + FMA and for any x86-64 and
+# chosen at load time); OFF builds the same kernels on plain arrays, for compilers and targets without them
+# (scripts/native_checks.sh builds and tests the core both ways).
+option(SBD_CLOTH_SIMD "Solver kernels with GCC/Clang vector types and x86-64 target clones" ON)
+if(SBD_CLOTH_SIMD)
+  set(SBD_CLOTH_SIMD_DEFINITION SBD_CLOTH_SIMD=1)
+else()
+  set(SBD_CLOTH_SIMD_DEFINITION SBD_CLOTH_SIMD=0)
+endif()
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp roslib std_msgs std_srvs geometry_msgs visualization_msgs tf2 tf2_ros tf2_eigen tf2_geometry_msgs
@@ -42,11 +49,13 @@ add_library(sbd_cloth_core
   src/core/obstacles.cpp
   src/core/solver_options.cpp
   src/core/bending.cpp
+  src/core/stages.cpp
   src/core/cloth_solver.cpp
 )
 target_include_directories(sbd_cloth_core PUBLIC include ${EIGEN3_INCLUDE_DIRS})
 target_link_libraries(sbd_cloth_core PRIVATE tinyobjloader::tinyobjloader)
 target_compile_options(sbd_cloth_core PRIVATE ${SBD_CLOTH_WARNINGS})
+target_compile_definitions(sbd_cloth_core PRIVATE ${SBD_CLOTH_SIMD_DEFINITION})
 
 # Benchmark of the core solver against Bullet's btSoftBody (timings live here, never in tests).
 add_executable(sbd_cloth_bench bench/sbd_cloth_bench.cpp)
@@ -114,6 +123,9 @@ if(CATKIN_ENABLE_TESTING)
     target_compile_options(${core_test} PRIVATE ${SBD_CLOTH_WARNINGS})
     target_compile_definitions(${core_test} PRIVATE SBD_CLOTH_TEST_DATA="${PROJECT_SOURCE_DIR}/test/data")
   endforeach()
+  # The batched strain kernel's test reads the private header src/core/green_strain_batch.h.
+  target_include_directories(test_strain_triangle PRIVATE src/core)
+  target_compile_definitions(test_strain_triangle PRIVATE ${SBD_CLOTH_SIMD_DEFINITION})
 
   # The benchmark runs and reports both engines in its JSON format (a smoke test: timings are not checked).
   add_test(NAME sbd_cloth_bench_smoke

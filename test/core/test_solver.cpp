@@ -8,6 +8,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <new>
+#include <string>
+#include <utility>
+#include <vector>
 
 // Counts heap allocations so a test can check that stepping allocates nothing. Every form of the ordinary
 // operators is replaced, so that each allocation and its release go through the same malloc / free pair (the
@@ -350,6 +353,33 @@ TEST(ClothSolver, NonFiniteStepIsRolledBackAndReported) {
   EXPECT_EQ(metrics.recoveries, 1);
   EXPECT_EQ(solver.positions(), start);
   for (const Vec3& v : solver.velocities()) EXPECT_EQ(v, Vec3::Zero());
+}
+
+// The stage list of constraint_stage.h: bending first, the strain triangles last among the iterated stages,
+// contacts once per substep after them; counts come from the stages.
+TEST(ClothSolver, StagesRunInTheDocumentedOrder) {
+  const std::pair<BendingModel, std::vector<std::string>> expected[] = {
+      {BendingModel::kLod, {"lod springs", "strain triangles", "obstacle contacts"}},
+      {BendingModel::kCrossover, {"crossover springs", "strain triangles", "obstacle contacts"}},
+      {BendingModel::kDihedral, {"dihedral", "strain triangles", "obstacle contacts"}},
+      {BendingModel::kIsometric, {"isometric", "strain triangles", "obstacle contacts"}},
+      {BendingModel::kNone, {"strain triangles", "obstacle contacts"}},
+  };
+  for (const auto& [model, names] : expected) {
+    SolverOptions options;
+    options.bending.model = model;
+    ClothSolver solver(hangingGrid(8), options);
+    std::vector<std::string> actual;
+    std::size_t bending = 0;
+    for (const ConstraintStage* stage : solver.stages()) {
+      actual.emplace_back(stage->name());
+      if (actual.size() < names.size() - 1) bending += stage->constraintCount();
+      EXPECT_EQ(stage->phase() == StagePhase::kAfterIterations, actual.back() == "obstacle contacts");
+    }
+    EXPECT_EQ(actual, names) << bendingModelName(model);
+    EXPECT_EQ(bending, solver.bendingConstraintCount()) << bendingModelName(model);
+    EXPECT_EQ(solver.stages()[names.size() - 2]->constraintCount(), solver.constraintCount());
+  }
 }
 
 TEST(ClothSolver, SameInputsGiveBitIdenticalStates) {

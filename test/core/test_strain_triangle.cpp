@@ -1,7 +1,7 @@
 // The SBD triangle kernels: gradients against finite differences, zero strain and no correction at rest,
 // and the batched Green-strain kernel against the reference kernel.
 #include <gtest/gtest.h>
-#include <sbd_cloth/core/green_strain_batch.h>
+#include "green_strain_batch.h"
 #include <sbd_cloth/core/strain_triangle.h>
 
 #include <random>

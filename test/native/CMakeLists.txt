@@ -1,6 +1,8 @@
 # Native checks outside catkin (scripts/native_checks.sh runs them as part of scripts/test.sh):
 #  - the ROS-free core and its gtests built with AddressSanitizer and UndefinedBehaviorSanitizer, failing on the
 #    first report (-fno-sanitize-recover=all);
+#  - the core built with SBD_CLOTH_SIMD=0 (the portable kernels, no vector types or target clones) and the
+#    solver and kernel gtests against it;
 #  - libFuzzer targets (clang only) for the OBJ loader, the inline mesh parameters and the command checks, each
 #    replaying its committed corpus and then fuzzing for SBD_CLOTH_FUZZ_SECONDS.
 cmake_minimum_required(VERSION 3.10)
@@ -29,6 +31,7 @@ set(CORE_SOURCES
   ${REPO}/src/core/obstacles.cpp
   ${REPO}/src/core/solver_options.cpp
   ${REPO}/src/core/bending.cpp
+  ${REPO}/src/core/stages.cpp
   ${REPO}/src/core/cloth_solver.cpp
 )
 set(SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
@@ -37,19 +40,38 @@ set(SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-
 add_library(core_sanitized STATIC ${CORE_SOURCES})
 target_include_directories(core_sanitized PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
 target_link_libraries(core_sanitized PRIVATE tinyobjloader::tinyobjloader)
-target_compile_options(core_sanitized PUBLIC ${SANITIZERS} -Wno-psabi)
+target_include_directories(core_sanitized PRIVATE ${REPO}/src/core)
+target_compile_options(core_sanitized PUBLIC ${SANITIZERS})
+target_compile_definitions(core_sanitized PUBLIC SBD_CLOTH_SIMD=1)
 target_link_options(core_sanitized PUBLIC ${SANITIZERS})
 
 foreach(core_test test_mesh test_topology test_strain_triangle test_obstacles test_metrics test_solver test_bending test_extremes)
   add_executable(${core_test}_sanitized ${REPO}/test/core/${core_test}.cpp)
   target_link_libraries(${core_test}_sanitized core_sanitized GTest::gtest_main)
   target_compile_definitions(${core_test}_sanitized PRIVATE SBD_CLOTH_TEST_DATA="${REPO}/test/data")
+  target_include_directories(${core_test}_sanitized PRIVATE ${REPO}/src/core)
   add_test(NAME ${core_test}_sanitized COMMAND ${core_test}_sanitized)
   set_tests_properties(${core_test}_sanitized PROPERTIES
     WORKING_DIRECTORY ${REPO}/test/data
     # Any sanitizer report fails the test, even one gtest would not notice.
     FAIL_REGULAR_EXPRESSION "ERROR: AddressSanitizer|runtime error:|ERROR: LeakSanitizer"
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+endforeach()
+
+# --- portable core (SBD_CLOTH_SIMD=0), optimised like a release build, no sanitizers --------------------------
+add_library(core_scalar STATIC ${CORE_SOURCES})
+target_include_directories(core_scalar PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
+target_link_libraries(core_scalar PRIVATE tinyobjloader::tinyobjloader)
+target_compile_definitions(core_scalar PUBLIC SBD_CLOTH_SIMD=0)
+target_compile_options(core_scalar PRIVATE -O2 -Wall -Wextra -Wpedantic -Werror)
+foreach(core_test test_strain_triangle test_solver)
+  add_executable(${core_test}_scalar ${REPO}/test/core/${core_test}.cpp)
+  target_include_directories(${core_test}_scalar PRIVATE ${REPO}/src/core)
+  target_compile_options(${core_test}_scalar PRIVATE -O2)
+  target_link_libraries(${core_test}_scalar core_scalar GTest::gtest_main)
+  target_compile_definitions(${core_test}_scalar PRIVATE SBD_CLOTH_TEST_DATA="${REPO}/test/data")
+  add_test(NAME ${core_test}_scalar COMMAND ${core_test}_scalar)
+  set_tests_properties(${core_test}_scalar PROPERTIES WORKING_DIRECTORY ${REPO}/test/data)
 endforeach()
 
 # --- fuzz targets (clang's libFuzzer) -------------------------------------------------------------------------
@@ -59,6 +81,7 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   target_include_directories(core_fuzz PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
   target_link_libraries(core_fuzz PRIVATE tinyobjloader::tinyobjloader)
   target_compile_options(core_fuzz PUBLIC ${FUZZ_FLAGS})
+  target_compile_definitions(core_fuzz PUBLIC SBD_CLOTH_SIMD=1)
 
   set(FUZZ_TARGETS fuzz_obj_loader fuzz_inline_mesh)
   if(SBD_CLOTH_MESSAGE_INCLUDE)

@@ -1,12 +1,13 @@
 // The cloth solver: XPBD on Strain-Based Dynamics triangle constraints with small steps, damping, pins,
 // kinematic groups (grasps), obstacle contact, per-step metrics and rollback on non-finite states.
 //
-// Units are SI throughout and positions are in the cloth frame. The solver is single-threaded and
-// deterministic: the same mesh, options and calls give bit-identical states in the same build.
+// Units are SI throughout and positions are in the cloth frame. The solver is deterministic: the same mesh,
+// options and calls give bit-identical states in the same build. Internally it is a SolverState and an
+// ordered list of constraint stages (constraint_stage.h; docs/algorithm.md, "Solver stages").
 #pragma once
 
 #include <sbd_cloth/core/bending.h>
-#include <sbd_cloth/core/green_strain_batch.h>
+#include <sbd_cloth/core/constraint_stage.h>
 #include <sbd_cloth/core/metrics.h>
 #include <sbd_cloth/core/obstacles.h>
 #include <sbd_cloth/core/solver_options.h>
@@ -18,6 +19,8 @@
 #include <vector>
 
 namespace sbd_cloth {
+
+class ObstacleContactStage;
 
 /// Identifies a kinematic group while it exists.
 using GroupId = int;
@@ -90,8 +93,8 @@ class ClothSolver {
   /// held at their new positions; group members return to their group's pose at the next step.
   /// \throw std::invalid_argument on a wrong count or a non-finite coordinate (the state is then unchanged).
   void setPositions(const std::vector<Vec3>& positions);
-  const std::vector<Vec3>& positions() const { return positions_; }
-  const std::vector<Vec3>& velocities() const { return velocities_; }
+  const std::vector<Vec3>& positions() const { return state_.positions; }
+  const std::vector<Vec3>& velocities() const { return state_.velocities; }
   const std::vector<double>& masses() const { return masses_; }
   double totalMass() const { return total_mass_; }
   const StepMetrics& metrics() const { return metrics_; }
@@ -103,7 +106,9 @@ class ClothSolver {
   /// Bending constraints solved per iteration: springs, dihedral or isometric elements (0 for kNone).
   std::size_t bendingConstraintCount() const;
   /// The spring network of the crossover, adaptive and lod models; null for the others.
-  const SpringNetwork* springNetwork() const { return springs_.get(); }
+  const SpringNetwork* springNetwork() const;
+  /// The constraint stages in the order they run (constraint_stage.h).
+  std::vector<const ConstraintStage*> stages() const;
   /// Ring levels in use (adaptive and lod; zero otherwise).
   const BendingLevels& bendingLevels() const { return bending_levels_; }
   /// Simulated time since construction, s.
@@ -129,13 +134,10 @@ class ClothSolver {
   const KinematicGroup& checkedGroup(GroupId group) const;
   void substep(double h, double fraction);
   void predictPositions(double h, double fraction);
-  void solveStrainTriangles(double h);
-  void buildBending(const ClothMesh& mesh);
-  void solveBending(double h);
+  /// The stage list of docs/algorithm.md: bending stages, strain triangles, obstacle contacts.
+  void buildStages(const ClothMesh& mesh);
   /// v and its neighbours up to the pin ring.
   std::vector<VertexIndex> patch(VertexIndex v);
-  void buildSolveOrder();
-  void resolveContacts();
   void updateVelocities(double h);
   void applyDeformationDamping(double h);
   void setHeld(VertexIndex v, int holder);
@@ -145,27 +147,20 @@ class ClothSolver {
   SolverOptions options_;
   std::unique_ptr<MeshTopology> topology_;
   std::vector<StrainTriangleRest> triangles_;
-  std::vector<int> solve_order_;           // triangle indices, colour by colour
-  std::vector<GreenStrainBatch> batches_;  // solve_order_ in groups of up to four vertex-disjoint triangles
 
-  std::vector<Vec3> positions_;
-  std::vector<Vec3> previous_positions_;  // at the start of the current substep
-  std::vector<Vec3> velocities_;
+  SolverState state_;
   std::vector<double> masses_;
-  std::vector<double> inverse_masses_;
-  std::vector<int> holder_;                // kFree, kPinned, kIsolated or a group slot
-  std::vector<Vec3> held_impulse_;         // sum of grad C * dlambda on held vertices over the current step
-  std::vector<Vec3> held_force_;           // reported force per held vertex, from the last step
-  std::vector<double> lambda_;             // 3 per triangle, reset every substep (normalised variants)
-  std::vector<BatchLambda> batch_lambda_;  // per batch, reset every substep (Green strain)
+  std::vector<int> holder_;           // kFree, kPinned, kIsolated or a group slot
+  std::vector<Vec3> held_force_;      // reported force per held vertex, from the last step
   std::vector<KinematicGroup> groups_;
-  std::vector<Obstacle> obstacles_;
+
+  // The constraint stages in the order they run; the typed pointers below point into this list.
+  std::vector<std::unique_ptr<ConstraintStage>> stages_;
+  std::vector<const ConstraintStage*> bending_stages_;  // for bendingConstraintCount()
+  const SpringNetwork* springs_ = nullptr;              // the spring stage's network, if any
+  ObstacleContactStage* contacts_ = nullptr;            // always present
 
   BendingLevels bending_levels_;
-  std::unique_ptr<SpringNetwork> springs_;
-  std::vector<DihedralElement> dihedrals_;
-  std::vector<IsometricElement> isometrics_;
-  std::vector<double> bending_lambda_;  // per bending constraint (3 per isometric element), iterations > 1
   std::unique_ptr<KRingSearch> ring_search_;
   std::map<VertexIndex, std::vector<VertexIndex>> pin_patches_;  // pinned vertex -> the vertices it holds
 

@@ -1,4 +1,5 @@
-// Four vertex-disjoint SBD triangles solved at once: the solver's hot loop.
+// Four vertex-disjoint SBD triangles solved at once: the solver's hot loop. Private to src/core: the GCC
+// vector types must not reach the public headers (their calling convention differs with and without AVX).
 //
 // Solving one triangle's three Green-strain constraints is a chain of dependent operations (each constraint
 // reads the corrections of the previous, each has a division), and neighbouring triangles share vertices, so
@@ -14,28 +15,117 @@
 
 #include <sbd_cloth/core/strain_triangle.h>
 
+#ifndef SBD_CLOTH_SIMD
+#error "SBD_CLOTH_SIMD must be defined (0 or 1) by the build: see the CMake option of the same name"
+#endif
+
 #include <cmath>
+
+// Forces the kernel's helpers and lambdas inline: with SIMD they pass vector types, whose calling convention
+// must never cross a function boundary (compiled once with AVX and once without).
+#if defined(__GNUC__)
+#define SBD_CLOTH_ALWAYS_INLINE __attribute__((always_inline))
+#else
+#define SBD_CLOTH_ALWAYS_INLINE
+#endif
+
+// GCC warns (-Wpsabi) that a four-double vector is passed differently with and without AVX; every function of
+// this header that takes or returns one is always inlined, so no call crosses that boundary. GCC reports it
+// at the end of the translation unit, so the suppression stays on for the rest of the file that includes this
+// header (stages.cpp and the kernel's test only: the header is private to src/core, and the package builds
+// without -Wno-psabi).
+#if SBD_CLOTH_SIMD && defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
 
 namespace sbd_cloth {
 namespace kernel {
 
 constexpr int kLanes = 4;
+
+#if SBD_CLOTH_SIMD
 /// Four doubles; element-wise arithmetic, compiled to whatever SIMD the target has (SSE2 on any x86-64).
 using Lanes = double __attribute__((vector_size(kLanes * sizeof(double)), aligned(kLanes * sizeof(double))));
+/// Lane-wise a where mask, else b (mask: a comparison of Lanes).
+template <typename Mask>
+SBD_CLOTH_ALWAYS_INLINE inline Lanes select(const Mask& mask, const Lanes& a, const Lanes& b) {
+  return mask ? a : b;
+}
+#else
+// Portable build (CMake option SBD_CLOTH_SIMD=OFF): the same four lanes as plain arrays with the same
+// element-wise arithmetic in the same order, for compilers without GCC vector extensions.
+struct Lanes {
+  double lane[kLanes];
+  double& operator[](int i) { return lane[i]; }
+  double operator[](int i) const { return lane[i]; }
+};
+struct Mask {
+  bool lane[kLanes];
+};
+template <typename F>
+inline Lanes map(const Lanes& a, const Lanes& b, F f) {
+  Lanes r;
+  for (int i = 0; i < kLanes; ++i) r.lane[i] = f(a.lane[i], b.lane[i]);
+  return r;
+}
+inline Lanes broadcast(double s) { return {{s, s, s, s}}; }
+inline Lanes operator+(const Lanes& a, const Lanes& b) {
+  return map(a, b, [](double x, double y) { return x + y; });
+}
+inline Lanes operator-(const Lanes& a, const Lanes& b) {
+  return map(a, b, [](double x, double y) { return x - y; });
+}
+inline Lanes operator*(const Lanes& a, const Lanes& b) {
+  return map(a, b, [](double x, double y) { return x * y; });
+}
+inline Lanes operator/(const Lanes& a, const Lanes& b) {
+  return map(a, b, [](double x, double y) { return x / y; });
+}
+inline Lanes operator*(double s, const Lanes& a) { return broadcast(s) * a; }
+inline Lanes operator-(const Lanes& a) { return broadcast(0.0) - a; }
+inline Lanes& operator+=(Lanes& a, const Lanes& b) { return a = a + b; }
+inline Mask compare(const Lanes& a, const Lanes& b, bool (*f)(double, double)) {
+  Mask m;
+  for (int i = 0; i < kLanes; ++i) m.lane[i] = f(a.lane[i], b.lane[i]);
+  return m;
+}
+inline Mask operator>(const Lanes& a, const Lanes& b) {
+  return compare(a, b, [](double x, double y) { return x > y; });
+}
+inline Mask operator<(const Lanes& a, const Lanes& b) {
+  return compare(a, b, [](double x, double y) { return x < y; });
+}
+inline Mask operator>(const Lanes& a, double s) { return a > broadcast(s); }
+inline Mask operator&(const Mask& a, const Mask& b) {
+  Mask m;
+  for (int i = 0; i < kLanes; ++i) m.lane[i] = a.lane[i] && b.lane[i];
+  return m;
+}
+inline Mask operator|(const Mask& a, const Mask& b) {
+  Mask m;
+  for (int i = 0; i < kLanes; ++i) m.lane[i] = a.lane[i] || b.lane[i];
+  return m;
+}
+inline Lanes select(const Mask& mask, const Lanes& a, const Lanes& b) {
+  Lanes r;
+  for (int i = 0; i < kLanes; ++i) r.lane[i] = mask.lane[i] ? a.lane[i] : b.lane[i];
+  return r;
+}
+#endif
 
 struct L3 {
   Lanes x, y, z;
 };
-[[gnu::always_inline]] inline L3 operator+(const L3& a, const L3& b) {
+SBD_CLOTH_ALWAYS_INLINE inline L3 operator+(const L3& a, const L3& b) {
   return {a.x + b.x, a.y + b.y, a.z + b.z};
 }
-[[gnu::always_inline]] inline L3 operator-(const L3& a, const L3& b) {
+SBD_CLOTH_ALWAYS_INLINE inline L3 operator-(const L3& a, const L3& b) {
   return {a.x - b.x, a.y - b.y, a.z - b.z};
 }
-[[gnu::always_inline]] inline L3 operator*(const Lanes& s, const L3& a) {
+SBD_CLOTH_ALWAYS_INLINE inline L3 operator*(const Lanes& s, const L3& a) {
   return {s * a.x, s * a.y, s * a.z};
 }
-[[gnu::always_inline]] inline Lanes dot(const L3& a, const L3& b) {
+SBD_CLOTH_ALWAYS_INLINE inline Lanes dot(const L3& a, const L3& b) {
   return a.x * b.x + a.y * b.y + a.z * b.z;
 }
 
@@ -85,10 +175,11 @@ struct GreenStrainSubstep {
 /// accumulates across iterations. Impulses grad_k C * dlambda on corners
 /// with w_k == 0 are added to `held_impulse` (3 doubles per vertex).
 template <bool kDamped>
-[[gnu::always_inline]] inline void solveGreenStrainBatch(const GreenStrainBatch& batch,
-                                                         const GreenStrainSubstep& substep, double* positions,
-                                                         const double* previous, const double* inverse_masses,
-                                                         BatchLambda& multipliers, double* held_impulse) {
+SBD_CLOTH_ALWAYS_INLINE inline void solveGreenStrainBatch(const GreenStrainBatch& batch,
+                                                          const GreenStrainSubstep& substep,
+                                                          double* positions, const double* previous,
+                                                          const double* inverse_masses,
+                                                          BatchLambda& multipliers, double* held_impulse) {
   using kernel::L3;
   using kernel::Lanes;
   constexpr double kMinDenominator = 1e-30;
@@ -123,20 +214,20 @@ template <bool kDamped>
   const Lanes zero = {0.0, 0.0, 0.0, 0.0};
   const Lanes one = {1.0, 1.0, 1.0, 1.0};
   auto delta_lambda = [&](int c, const Lanes& value, const Lanes& weighted_gradient, const Lanes& rate,
-                          double alpha_tilde_per_area, double gamma_per_area) __attribute__((always_inline)) {
+                          double alpha_tilde_per_area, double gamma_per_area) SBD_CLOTH_ALWAYS_INLINE {
     const Lanes alpha_tilde = alpha_tilde_per_area * batch.inverse_rest_area;
     const Lanes gamma = kDamped ? gamma_per_area * batch.inverse_rest_area : zero;
     Lanes denominator = (one + gamma) * weighted_gradient + alpha_tilde;
     // Collapsed triangles (zero gradient) and fully held ones solve nothing; avoid dividing by zero there.
     const auto solvable = (weighted_gradient > zero) & (denominator > kMinDenominator);
-    denominator = solvable ? denominator : one;
+    denominator = kernel::select(solvable, denominator, one);
     const Lanes numerator = -value - alpha_tilde * lambda[c] - gamma * rate;
-    const Lanes delta = solvable ? numerator / denominator : zero;
+    const Lanes delta = kernel::select(solvable, numerator / denominator, zero);
     lambda[c] += delta;
     return delta;
   };
   auto apply = [&](const Lanes& s0, const Lanes& s1, const Lanes& s2, const L3& g0, const L3& g1,
-                   const L3& g2) __attribute__((always_inline)) {
+                   const L3& g2) SBD_CLOTH_ALWAYS_INLINE {
     x[0] = x[0] + (w[0] * s0) * g0;
     x[1] = x[1] + (w[1] * s1) * g1;
     x[2] = x[2] + (w[2] * s2) * g2;
@@ -147,20 +238,21 @@ template <bool kDamped>
     }
   };
   // Velocities x - x(substep start) for the Rayleigh term, current after every correction.
-  auto velocity = [&](int k) __attribute__((always_inline)) { return x[k] - v[k]; };
+  auto velocity = [&](int k) SBD_CLOTH_ALWAYS_INLINE { return x[k] - v[k]; };
 
   // Stretch along material axis i: f = q0 e1 + q1 e2, (q0, q1) = column i of Q^-1, C = |f|^2 - 1 in tension
   // and 2 (|f| - 1) under compression (strain_triangle.h); dC/df = scale f with scale = 2 or 2 / |f|.
-  auto stretch = [&](int c, const Lanes& q0, const Lanes& q1) __attribute__((always_inline)) {
+  auto stretch = [&](int c, const Lanes& q0, const Lanes& q1) SBD_CLOTH_ALWAYS_INLINE {
     const L3 f = q0 * (x[1] - x[0]) + q1 * (x[2] - x[0]);
     const Lanes f_squared = kernel::dot(f, f);
-    Lanes length;
+    Lanes length = f_squared;  // every lane overwritten below
     for (int lane = 0; lane < kernel::kLanes; ++lane) length[lane] = std::sqrt(f_squared[lane]);
     const auto compressed = f_squared < one;
     const Lanes two = one + one;
     // A collapsed axis (length ~ 0) has no direction: scale 0 makes the constraint unsolvable there.
-    const Lanes scale = compressed ? (length > kMinAxisLength ? two / length : zero) : two;
-    const Lanes value = compressed ? two * (length - one) : f_squared - one;
+    const Lanes scale =
+        kernel::select(compressed, kernel::select(length > kMinAxisLength, two / length, zero), two);
+    const Lanes value = kernel::select(compressed, two * (length - one), f_squared - one);
     const Lanes q01 = q0 + q1;
     const Lanes weights = w[0] * q01 * q01 + w[1] * q0 * q0 + w[2] * q1 * q1;
     Lanes rate = zero;

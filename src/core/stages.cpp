@@ -1,0 +1,229 @@
+#include "stages.h"
+
+#include <sbd_cloth/core/bending_kernels.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <numeric>
+
+#include "green_strain_batch.h"
+
+namespace sbd_cloth {
+namespace {
+
+/// With one iteration per substep every lambda starts at zero (a scratch value), else the stored one.
+struct LambdaSource {
+  bool accumulate;
+  double* stored;
+  double scratch[3];
+  double* at(std::size_t index, int count) {
+    if (accumulate) return stored + index;
+    std::fill(scratch, scratch + count, 0.0);
+    return scratch;
+  }
+};
+
+void resetLambda(std::vector<double>* lambda, std::size_t count, const SubstepContext& context) {
+  if (context.accumulate_lambda) lambda->assign(count, 0.0);
+}
+
+#if SBD_CLOTH_SIMD
+// The sweep over all batches, compiled twice: for AVX2 + FMA machines (x86-64-v3: four lanes in one register)
+// and for any x86-64 (two SSE2 registers per four lanes); the loader picks the best one the CPU supports.
+#define SBD_CLOTH_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define SBD_CLOTH_CLONES
+#endif
+
+// `lambda` is null for one iteration per substep: lambda then starts at zero for every constraint.
+SBD_CLOTH_CLONES void solveGreenStrainBatches(const GreenStrainBatch* batches, std::size_t count,
+                                              const GreenStrainSubstep& substep, bool damped,
+                                              BatchLambda* lambda, double* positions, const double* previous,
+                                              const double* inverse_masses, double* held_impulse) {
+  for (std::size_t b = 0; b < count; ++b) {
+    BatchLambda zero_lambda = {};
+    BatchLambda& batch_lambda = lambda ? lambda[b] : zero_lambda;
+    if (damped) {
+      solveGreenStrainBatch<true>(batches[b], substep, positions, previous, inverse_masses, batch_lambda,
+                                  held_impulse);
+    } else {
+      solveGreenStrainBatch<false>(batches[b], substep, positions, previous, inverse_masses, batch_lambda,
+                                   held_impulse);
+    }
+  }
+}
+
+}  // namespace
+
+// --- springs -----------------------------------------------------------------------------------------------
+
+SpringStage::SpringStage(std::unique_ptr<SpringNetwork> network, const char* name)
+    : network_(std::move(network)), name_(name) {}
+
+void SpringStage::beginSubstep(const SolverState&, const SubstepContext& context) {
+  resetLambda(&lambda_, network_->springs().size(), context);
+}
+
+void SpringStage::optionsChanged(const SolverOptions& options) {
+  network_->setCompliance(options.bending.spring_compliance);
+}
+
+// One spring at a time, in the network's order (Gauss-Seidel), Mueller et al. 2007 section 3.3 in XPBD form.
+void SpringStage::solve(SolverState& state, const SubstepContext& context) {
+  const XpbdSubstep step{context.inverse_h2, context.damping_over_h};
+  LambdaSource lambda{context.accumulate_lambda, lambda_.data(), {}};
+  const std::vector<DistanceSpring>& springs = network_->springs();
+  for (std::size_t i = 0; i < springs.size(); ++i) {
+    solveDistanceSpring(springs[i], step, state.positions.data(), state.previous_positions.data(),
+                        state.inverse_masses.data(), lambda.at(i, 1), state.held_impulse.data());
+  }
+}
+
+// --- dihedral and isometric elements -----------------------------------------------------------------------
+
+void DihedralStage::beginSubstep(const SolverState&, const SubstepContext& context) {
+  resetLambda(&lambda_, elements_.size(), context);
+}
+
+void DihedralStage::solve(SolverState& state, const SubstepContext& context) {
+  const XpbdSubstep step{context.inverse_h2, context.damping_over_h};
+  LambdaSource lambda{context.accumulate_lambda, lambda_.data(), {}};
+  const double compliance = context.options->bending.bending_compliance;
+  for (std::size_t i = 0; i < elements_.size(); ++i) {
+    solveDihedral(elements_[i], compliance, step, state.positions.data(), state.previous_positions.data(),
+                  state.inverse_masses.data(), lambda.at(i, 1), state.held_impulse.data());
+  }
+}
+
+void IsometricStage::beginSubstep(const SolverState&, const SubstepContext& context) {
+  resetLambda(&lambda_, 3 * elements_.size(), context);
+}
+
+void IsometricStage::solve(SolverState& state, const SubstepContext& context) {
+  const XpbdSubstep step{context.inverse_h2, context.damping_over_h};
+  LambdaSource lambda{context.accumulate_lambda, lambda_.data(), {}};
+  const double compliance = context.options->bending.bending_compliance;
+  for (std::size_t i = 0; i < elements_.size(); ++i) {
+    solveIsometric(elements_[i], compliance, step, state.positions.data(), state.previous_positions.data(),
+                   state.inverse_masses.data(), lambda.at(3 * i, 3), state.held_impulse.data());
+  }
+}
+
+// --- strain triangles --------------------------------------------------------------------------------------
+
+StrainTriangleStage::StrainTriangleStage(const std::vector<StrainTriangleRest>& triangles,
+                                         std::size_t vertex_count)
+    : triangles_(triangles), lambda_(3 * triangles.size(), 0.0) {
+  buildSolveOrder(vertex_count);
+}
+
+StrainTriangleStage::~StrainTriangleStage() = default;
+
+// Greedy colouring: triangles of one colour share no vertex, so they can be solved in any order or at once.
+// The sweep goes colour by colour (a multi-colour Gauss-Seidel), four triangles of a colour per batch.
+void StrainTriangleStage::buildSolveOrder(std::size_t vertex_count) {
+  constexpr int kMaxColors = 64;
+  std::vector<std::uint64_t> used_colors(vertex_count, 0);
+  std::vector<int> color(triangles_.size());
+  for (std::size_t t = 0; t < triangles_.size(); ++t) {
+    const Triangle& tri = triangles_[t].vertices;
+    const std::uint64_t taken = used_colors[tri[0]] | used_colors[tri[1]] | used_colors[tri[2]];
+    // A vertex in more than 63 triangles would exhaust the colours; such a triangle goes to the last colour,
+    // whose batches are then filled with vertex-disjoint triangles only (checked below).
+    color[t] = taken == ~std::uint64_t{0} ? kMaxColors - 1 : __builtin_ctzll(~taken);
+    for (VertexIndex v : tri) used_colors[v] |= std::uint64_t{1} << color[t];
+  }
+  solve_order_.resize(triangles_.size());
+  std::iota(solve_order_.begin(), solve_order_.end(), 0);
+  std::stable_sort(solve_order_.begin(), solve_order_.end(),
+                   [&color](int a, int b) { return color[a] < color[b]; });
+
+  batches_.clear();
+  for (std::size_t first = 0; first < solve_order_.size();) {
+    const StrainTriangleRest* members[kernel::kLanes];
+    int count = 0;
+    std::size_t next = first;
+    while (next < solve_order_.size() && count < kernel::kLanes &&
+           color[solve_order_[next]] == color[solve_order_[first]]) {
+      const int t = solve_order_[next];
+      bool disjoint = true;
+      for (int m = 0; m < count; ++m) {
+        for (VertexIndex a : members[m]->vertices) {
+          for (VertexIndex b : triangles_[t].vertices) disjoint &= a != b;
+        }
+      }
+      if (!disjoint) break;
+      members[count++] = &triangles_[t];
+      ++next;
+    }
+    batches_.push_back(makeGreenStrainBatch(members, count));
+    first = next;
+  }
+  batch_lambda_.assign(batches_.size(), BatchLambda{});
+}
+
+void StrainTriangleStage::beginSubstep(const SolverState&, const SubstepContext& context) {
+  if (!context.accumulate_lambda) return;
+  std::fill(lambda_.begin(), lambda_.end(), 0.0);
+  std::fill(batch_lambda_.begin(), batch_lambda_.end(), BatchLambda{});
+}
+
+// XPBD (Macklin, Mueller, Chentanez 2016) on the SBD constraints: alpha is the option's compliance divided by
+// the triangle's rest area (the constraint energy is A/2 C^2 / alpha), so stiffness does not depend on the
+// resolution; alpha~ = alpha / h^2 and gamma = alpha beta / h (Rayleigh damping, eq. 26).
+void StrainTriangleStage::solve(SolverState& state, const SubstepContext& context) {
+  const SolverOptions& options = *context.options;
+  const double inverse_h2 = context.inverse_h2;
+  const double damping_per_compliance = context.damping_over_h;
+  if (!options.normalize_stretch && !options.normalize_shear) {
+    const GreenStrainSubstep substep{options.stretch_compliance * inverse_h2,
+                                     options.shear_compliance * inverse_h2,
+                                     options.stretch_compliance * damping_per_compliance,
+                                     options.shear_compliance * damping_per_compliance};
+    solveGreenStrainBatches(batches_.data(), batches_.size(), substep, options.strain_damping > 0.0,
+                            context.accumulate_lambda ? batch_lambda_.data() : nullptr,
+                            state.positions[0].data(), state.previous_positions[0].data(),
+                            state.inverse_masses.data(), state.held_impulse[0].data());
+    return;
+  }
+  // Normalised variants: the reference kernel, one triangle at a time, in the same colour order.
+  const double compliance[3] = {options.stretch_compliance, options.stretch_compliance,
+                                options.shear_compliance};
+  const bool normalized[3] = {options.normalize_stretch, options.normalize_stretch, options.normalize_shear};
+  for (const int t : solve_order_) {
+    const StrainTriangleRest& tri = triangles_[t];
+    const VertexIndex i0 = tri.vertices[0], i1 = tri.vertices[1], i2 = tri.vertices[2];
+    Vec3* x[3] = {&state.positions[i0], &state.positions[i1], &state.positions[i2]};
+    const Vec3* previous[3] = {&state.previous_positions[i0], &state.previous_positions[i1],
+                               &state.previous_positions[i2]};
+    const double w[3] = {state.inverse_masses[i0], state.inverse_masses[i1], state.inverse_masses[i2]};
+    XpbdCoefficients xpbd;
+    for (int c = 0; c < 3; ++c) {
+      const double alpha = compliance[c] * tri.inverse_rest_area;
+      xpbd.alpha_tilde[c] = alpha * inverse_h2;
+      xpbd.gamma[c] = alpha * damping_per_compliance;
+    }
+    Vec3 impulse[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+    double zero_lambda[3] = {0.0, 0.0, 0.0};  // one iteration: lambda starts at zero, lambda_ is not reset
+    double* lambda = context.accumulate_lambda ? &lambda_[3 * t] : zero_lambda;
+    solveStrainTriangle(x, previous, w, tri.inverse_q, normalized, xpbd, lambda, impulse);
+    for (int k = 0; k < 3; ++k) {
+      if (w[k] == 0.0) state.held_impulse[tri.vertices[k]] += impulse[k];
+    }
+  }
+}
+
+// --- obstacle contacts -------------------------------------------------------------------------------------
+
+void ObstacleContactStage::solve(SolverState& state, const SubstepContext& context) {
+  if (obstacles_.empty()) return;
+  const double thickness = context.options->collision_thickness;
+  for (std::size_t v = 0; v < state.vertexCount(); ++v) {
+    if (state.inverse_masses[v] == 0.0) continue;
+    for (const Obstacle& obstacle : obstacles_) {
+      resolveContact(obstacle, thickness, state.previous_positions[v], &state.positions[v]);
+    }
+  }
+}
+
+}  // namespace sbd_cloth

@@ -1,0 +1,101 @@
+// The constraint stages of the solver (constraint_stage.h): private to src/core, built by ClothSolver in the
+// order of docs/algorithm.md ("Solver stages").
+#pragma once
+
+#include <sbd_cloth/core/bending.h>
+#include <sbd_cloth/core/constraint_stage.h>
+#include <sbd_cloth/core/obstacles.h>
+#include <sbd_cloth/core/strain_triangle.h>
+
+#include <memory>
+#include <vector>
+
+namespace sbd_cloth {
+
+// Defined in green_strain_batch.h, which only stages.cpp includes (its SIMD types stay in one file).
+struct GreenStrainBatch;
+struct BatchLambda;
+
+/// Distance springs of a SpringNetwork (crossover, adaptive or lod k-ring springs), XPBD, in the network's
+/// order. Owns the network, whose tight springs follow the held vertices (heldChanged()).
+class SpringStage : public ConstraintStage {
+ public:
+  SpringStage(std::unique_ptr<SpringNetwork> network, const char* name);
+  const char* name() const override { return name_; }
+  std::size_t constraintCount() const override { return network_->springs().size(); }
+  void beginSubstep(const SolverState& state, const SubstepContext& context) override;
+  void solve(SolverState& state, const SubstepContext& context) override;
+  void heldChanged(VertexIndex v, bool held) override { network_->setHeld(v, held); }
+  void optionsChanged(const SolverOptions& options) override;
+  const SpringNetwork& network() const { return *network_; }
+
+ private:
+  std::unique_ptr<SpringNetwork> network_;
+  const char* name_;
+  std::vector<double> lambda_;  // one per spring, accumulated over a substep's iterations
+};
+
+/// Dihedral-angle elements (Mueller et al. 2007) with compliance options.bending.bending_compliance.
+class DihedralStage : public ConstraintStage {
+ public:
+  explicit DihedralStage(std::vector<DihedralElement> elements) : elements_(std::move(elements)) {}
+  const char* name() const override { return "dihedral"; }
+  std::size_t constraintCount() const override { return elements_.size(); }
+  void beginSubstep(const SolverState& state, const SubstepContext& context) override;
+  void solve(SolverState& state, const SubstepContext& context) override;
+
+ private:
+  std::vector<DihedralElement> elements_;
+  std::vector<double> lambda_;  // one per element
+};
+
+/// Isometric bending elements (Bergou et al. 2006) with compliance options.bending.bending_compliance.
+class IsometricStage : public ConstraintStage {
+ public:
+  explicit IsometricStage(std::vector<IsometricElement> elements) : elements_(std::move(elements)) {}
+  const char* name() const override { return "isometric"; }
+  std::size_t constraintCount() const override { return elements_.size(); }
+  void beginSubstep(const SolverState& state, const SubstepContext& context) override;
+  void solve(SolverState& state, const SubstepContext& context) override;
+
+ private:
+  std::vector<IsometricElement> elements_;
+  std::vector<double> lambda_;  // three per element (the vector constraint's components)
+};
+
+/// The SBD strain triangles (Green strain, or the normalised variants of the options), colour by colour.
+class StrainTriangleStage : public ConstraintStage {
+ public:
+  /// `triangles` must outlive the stage (the solver's rest data).
+  StrainTriangleStage(const std::vector<StrainTriangleRest>& triangles, std::size_t vertex_count);
+  ~StrainTriangleStage() override;
+  const char* name() const override { return "strain triangles"; }
+  std::size_t constraintCount() const override { return 3 * triangles_.size(); }
+  void beginSubstep(const SolverState& state, const SubstepContext& context) override;
+  void solve(SolverState& state, const SubstepContext& context) override;
+
+ private:
+  void buildSolveOrder(std::size_t vertex_count);
+
+  const std::vector<StrainTriangleRest>& triangles_;
+  std::vector<int> solve_order_;           // triangle indices, colour by colour
+  std::vector<GreenStrainBatch> batches_;  // solve_order_ in groups of up to four vertex-disjoint triangles
+  std::vector<double> lambda_;             // 3 per triangle (normalised variants)
+  std::vector<BatchLambda> batch_lambda_;  // per batch (Green strain)
+};
+
+/// Obstacle contact with positional friction, once per substep after the iterations.
+class ObstacleContactStage : public ConstraintStage {
+ public:
+  const char* name() const override { return "obstacle contacts"; }
+  StagePhase phase() const override { return StagePhase::kAfterIterations; }
+  std::size_t constraintCount() const override { return obstacles_.size(); }
+  void solve(SolverState& state, const SubstepContext& context) override;
+  void setObstacles(const std::vector<Obstacle>& obstacles) { obstacles_ = obstacles; }
+  bool empty() const { return obstacles_.empty(); }
+
+ private:
+  std::vector<Obstacle> obstacles_;
+};
+
+}  // namespace sbd_cloth
