@@ -22,6 +22,8 @@ find_package(catkin REQUIRED COMPONENTS
   message_generation dynamic_reconfigure)
 find_package(Eigen3 REQUIRED)
 find_package(tinyobjloader CONFIG REQUIRED)
+# oneTBB (Debian libtbb-dev): the solver's threads (SolverOptions::threads), a task_arena per solver.
+find_package(TBB CONFIG REQUIRED)
 # Bullet only for sbd_cloth_bench's side-by-side run (single precision, as Debian's default config gives it).
 # Optional: without libbullet-dev the bench still builds and says that its peer is unavailable.
 find_package(Bullet CONFIG QUIET)
@@ -40,7 +42,7 @@ catkin_package(
     dynamic_reconfigure
   DEPENDS EIGEN3)
 
-# --- ROS-free core: Eigen, tinyobjloader and the standard library only -------------------------------------------
+# --- ROS-free core: Eigen, tinyobjloader, oneTBB and the standard library only -------------------------------------------
 add_library(sbd_cloth_core
   src/core/mesh.cpp
   src/core/obj_loader.cpp
@@ -49,12 +51,15 @@ add_library(sbd_cloth_core
   src/core/obstacles.cpp
   src/core/solver_options.cpp
   src/core/bending.cpp
+  src/core/parallel.cpp
   src/core/stages.cpp
   src/core/cloth_solver.cpp
 )
 target_include_directories(sbd_cloth_core PUBLIC include ${EIGEN3_INCLUDE_DIRS})
-target_link_libraries(sbd_cloth_core PRIVATE tinyobjloader::tinyobjloader)
-target_compile_options(sbd_cloth_core PRIVATE ${SBD_CLOTH_WARNINGS})
+target_link_libraries(sbd_cloth_core PRIVATE tinyobjloader::tinyobjloader TBB::tbb)
+# -fno-math-errno: sqrt in the kernels' lanes compiles to one vector instruction instead of a call per lane that
+# may set errno (nothing here reads errno; the results are the same, sqrt is correctly rounded either way).
+target_compile_options(sbd_cloth_core PRIVATE ${SBD_CLOTH_WARNINGS} -fno-math-errno)
 target_compile_definitions(sbd_cloth_core PRIVATE ${SBD_CLOTH_SIMD_DEFINITION})
 
 # Benchmark of the core solver against Bullet's btSoftBody (timings live here, never in tests).
@@ -123,9 +128,11 @@ if(CATKIN_ENABLE_TESTING)
     target_compile_options(${core_test} PRIVATE ${SBD_CLOTH_WARNINGS})
     target_compile_definitions(${core_test} PRIVATE SBD_CLOTH_TEST_DATA="${PROJECT_SOURCE_DIR}/test/data")
   endforeach()
-  # The batched strain kernel's test reads the private header src/core/green_strain_batch.h.
-  target_include_directories(test_strain_triangle PRIVATE src/core)
-  target_compile_definitions(test_strain_triangle PRIVATE ${SBD_CLOTH_SIMD_DEFINITION})
+  # The batched strain and spring kernels' tests read the private headers src/core/*_batch.h.
+  foreach(kernel_test test_strain_triangle test_bending)
+    target_include_directories(${kernel_test} PRIVATE src/core)
+    target_compile_definitions(${kernel_test} PRIVATE ${SBD_CLOTH_SIMD_DEFINITION})
+  endforeach()
 
   # The benchmark runs and reports both engines in its JSON format (a smoke test: timings are not checked).
   add_test(NAME sbd_cloth_bench_smoke

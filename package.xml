@@ -24,6 +24,8 @@
   <depend>dynamic_reconfigure</depend>
   <depend>eigen</depend>
   <depend>tinyobjloader</depend>
+  <!-- oneTBB: the solver's threads (solver/threads) -->
+  <depend>tbb</depend>
   <!-- Bullet only for sbd_cloth_bench's side-by-side run against btSoftBody -->
   <build_depend>bullet</build_depend>
 

@@ -7,6 +7,7 @@
 #include <btBulletDynamicsCommon.h>
 
 #include <chrono>
+#include <ctime>
 #include <memory>
 
 namespace sbd_cloth_bench {
@@ -52,7 +53,9 @@ BulletClothRun runBulletHangingCloth(int n, int steps, double dt, int iterations
   run.step_ms.reserve(steps);
   for (int s = 0; s < steps; ++s) {
     const auto start = std::chrono::steady_clock::now();
+    const std::clock_t cpu_start = std::clock();
     world.stepSimulation(static_cast<btScalar>(dt), 1, static_cast<btScalar>(dt));
+    run.step_cpu_ms.push_back(1e3 * static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
     run.step_ms.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
   }

@@ -16,6 +16,7 @@ struct BulletClothRun {
   std::vector<sbd_cloth::Vec3> positions, velocities;
   std::vector<double> masses;
   std::vector<double> step_ms;
+  std::vector<double> step_cpu_ms;  // process CPU time per step (less sensitive to a loaded machine)
 };
 
 /// A 1 m x 1 m btSoftBody patch of n x n nodes with one diagonal per quad (CreatePatch), 0.1 kg/m^2, hanging

@@ -9,12 +9,16 @@
 //                   [--json] [--hang corners|corner]
 //                   [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0]
 //                   [--tight-level 0] [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4]
+//                   [--threads 1]
+// --threads N: the solver's threads (SolverOptions::threads; 0 = all cores); a list (--threads 1,2) runs each
+// count in turn, interleaved, so that the scaling comes from one run.
 #include <sbd_cloth/core/cloth_solver.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -39,6 +43,7 @@ struct BenchOptions {
   bool json = false;
   bool one_corner = false;
   sbd_cloth::BendingOptions bending;
+  std::vector<int> threads = {1};
 };
 
 struct BenchResult {
@@ -47,11 +52,13 @@ struct BenchResult {
   int substeps = 0, iterations = 0;
   std::size_t vertices = 0, triangles = 0, constraints = 0;
   double median_ms = 0.0, min_ms = 0.0;
+  double median_cpu_ms = 0.0;  // process CPU time per step: all threads together, not counting waits
   sbd_cloth::StepMetrics final_metrics;
   int steps = 0;
   std::size_t bending_constraints = 0;
   sbd_cloth::BendingLevels levels;
   double build_ms = 0.0;
+  int threads = 1;
 };
 
 [[noreturn]] void usage(const std::string& problem) {
@@ -62,7 +69,7 @@ struct BenchResult {
       "2]"
       " [--normalized] [--json] [--hang corners|corner]"
       " [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0] [--tight-level 0]"
-      " [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4]\n",
+      " [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4] [--threads 1]\n",
       problem.c_str());
   std::exit(2);
 }
@@ -138,6 +145,16 @@ BenchOptions parseArguments(int argc, char** argv) {
       options.bending.spring_compliance = parseNumber(flag, value());
     } else if (flag == "--bending-compliance") {
       options.bending.bending_compliance = parseNumber(flag, value());
+    } else if (flag == "--threads") {
+      options.threads.clear();
+      std::stringstream list(value());
+      std::string item;
+      while (std::getline(list, item, ',')) {
+        const double t = parseNumber("--threads", item.c_str());
+        if (t < 0 || t != static_cast<int>(t)) usage("--threads needs integers >= 0, got '" + item + "'");
+        options.threads.push_back(static_cast<int>(t));
+      }
+      if (options.threads.empty()) usage("--threads needs a value");
     } else if (flag == "--normalized") {
       options.normalized = true;
     } else if (flag == "--json") {
@@ -153,6 +170,11 @@ int stepCount(const BenchOptions& bench) {
   return std::max(1, static_cast<int>(bench.seconds * bench.rate + 0.5));
 }
 
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
+}
+
 void setTimes(std::vector<double> times_ms, BenchResult* result) {
   std::sort(times_ms.begin(), times_ms.end());
   result->median_ms = times_ms[times_ms.size() / 2];
@@ -160,7 +182,7 @@ void setTimes(std::vector<double> times_ms, BenchResult* result) {
   result->steps = static_cast<int>(times_ms.size());
 }
 
-BenchResult runSbdHangingCloth(int n, const BenchOptions& bench) {
+BenchResult runSbdHangingCloth(int n, const BenchOptions& bench, int threads) {
   sbd_cloth::GridSpec grid;
   grid.nx = grid.ny = n;
   // Two corners: a curtain hanging in the vertical xz plane. One corner: the cloth starts flat (xy plane) and
@@ -171,6 +193,7 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench) {
   options.iterations = bench.iterations;
   options.normalize_stretch = options.normalize_shear = bench.normalized;
   options.bending = bench.bending;
+  options.threads = threads;
   const sbd_cloth::ClothMesh mesh = sbd_cloth::makeGridMesh(grid);
   const auto build_start = std::chrono::steady_clock::now();
   sbd_cloth::ClothSolver solver(mesh, options);
@@ -179,8 +202,12 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench) {
   const double build_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - build_start).count();
 
-  std::vector<double> times;
-  for (int s = 0; s < stepCount(bench); ++s) times.push_back(1e3 * solver.step(1.0 / bench.rate).step_time);
+  std::vector<double> times, cpu_times;
+  for (int s = 0; s < stepCount(bench); ++s) {
+    const std::clock_t cpu_start = std::clock();
+    times.push_back(1e3 * solver.step(1.0 / bench.rate).step_time);
+    cpu_times.push_back(1e3 * static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+  }
 
   BenchResult result;
   result.engine = "sbd_cloth";
@@ -193,7 +220,9 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench) {
   result.bending_constraints = solver.bendingConstraintCount();
   result.levels = solver.bendingLevels();
   result.build_ms = build_ms;
+  result.threads = solver.threadCount();
   setTimes(std::move(times), &result);
+  result.median_cpu_ms = median(std::move(cpu_times));
   result.final_metrics = solver.metrics();
   return result;
 }
@@ -221,6 +250,7 @@ BenchResult runBulletHangingCloth(int n, const BenchOptions& bench) {
   result.triangles = mesh.triangleCount();
   result.constraints = run.links;
   setTimes(run.step_ms, &result);
+  result.median_cpu_ms = median(run.step_cpu_ms);
   metrics.compute(run.positions, run.velocities, run.masses, &result.final_metrics);
   return result;
 }
@@ -243,7 +273,7 @@ void printResult(const BenchOptions& bench, const BenchResult& r) {
         "\"max_green_strain\": %.5f, \"degenerate\": %d, \"edges_over_10pct\": %d, \"min_area_ratio\": %.5f, "
         "\"kinetic_energy\": %.6g, \"recoveries\": %d, \"normalized\": %s, \"hang\": \"%s\", \"bending\": "
         "\"%s\", \"bending_constraints\": %zu, \"loose_level\": %d, \"tight_level\": %d, \"build_ms\": "
-        "%.3f}\n",
+        "%.3f, \"threads\": %d, \"ns_per_vertex_substep\": %.3f, \"cpu_ms_per_step\": %.4f}\n",
         r.engine.c_str(), r.n, r.vertices, r.triangles, r.constraints, r.substeps, r.iterations, r.steps,
         bench.repeat, r.median_ms, r.min_ms, r.final_metrics.max_stretch, r.final_metrics.mean_stretch,
         r.final_metrics.max_green_strain, r.final_metrics.degenerate_triangles,
@@ -252,12 +282,13 @@ void printResult(const BenchOptions& bench, const BenchResult& r) {
         bench.one_corner ? "corner" : "corners",
         sbd ? sbd_cloth::bendingModelName(bench.bending.model)
             : (bench.bullet_bending >= 2 ? "bullet_ring_links" : "none"),
-        r.bending_constraints, r.levels.loose, r.levels.tight, r.build_ms);
+        r.bending_constraints, r.levels.loose, r.levels.tight, r.build_ms, r.threads,
+        1e6 * r.median_ms / (static_cast<double>(r.vertices) * r.substeps), r.median_cpu_ms);
   } else {
     const std::string levels = std::to_string(r.levels.loose) + "/" + std::to_string(r.levels.tight);
-    std::printf("%-9s %6d %9zu %10zu %12zu %9zu %7s %14.3f %11.3f %12.4f %11d\n", r.engine.c_str(), r.n,
-                r.vertices, r.triangles, r.constraints, r.bending_constraints, levels.c_str(), r.median_ms,
-                r.min_ms, r.final_metrics.max_stretch, r.final_metrics.degenerate_triangles);
+    std::printf("%-9s %6d %7d %9zu %10zu %12zu %9zu %7s %14.3f %11.3f %12.4f %11d\n", r.engine.c_str(), r.n,
+                r.threads, r.vertices, r.triangles, r.constraints, r.bending_constraints, levels.c_str(),
+                r.median_ms, r.min_ms, r.final_metrics.max_stretch, r.final_metrics.degenerate_triangles);
   }
   std::fflush(stdout);
 }
@@ -285,26 +316,43 @@ int main(int argc, char** argv) {
       std::printf("; bullet: 1 step x %d iterations, bending links at distance %d", bulletIterations(bench),
                   bench.bullet_bending);
     }
-    std::printf("\n%-9s %6s %9s %10s %12s %9s %7s %14s %11s %12s %11s\n", "engine", "n", "vertices",
-                "triangles", "constraints", "bending", "levels", "ms/step (med)", "ms (min)", "max stretch",
-                "degenerate");
+    std::printf("\n%-9s %6s %7s %9s %10s %12s %9s %7s %14s %11s %12s %11s\n", "engine", "n", "threads",
+                "vertices", "triangles", "constraints", "bending", "levels", "ms/step (med)", "ms (min)",
+                "max stretch", "degenerate");
   }
   for (int n : bench.sizes) {
-    std::vector<BenchResult> sbd_runs, bullet_runs;
-    // Interleaved, so that the shared machine's load drifts over both engines alike.
+    std::vector<std::vector<BenchResult>> sbd_runs(bench.threads.size());
+    std::vector<BenchResult> bullet_runs;
+    // Interleaved, so that the shared machine's load drifts over both engines and all thread counts alike.
     for (int r = 0; r < bench.repeat; ++r) {
-      sbd_runs.push_back(runSbdHangingCloth(n, bench));
+      for (std::size_t t = 0; t < bench.threads.size(); ++t)
+        sbd_runs[t].push_back(runSbdHangingCloth(n, bench, bench.threads[t]));
 #ifdef SBD_CLOTH_HAVE_BULLET
       if (bench.peer_bullet) bullet_runs.push_back(runBulletHangingCloth(n, bench));
 #endif
     }
-    const BenchResult sbd = medianOf(sbd_runs);
-    printResult(bench, sbd);
+    std::vector<BenchResult> sbd;
+    for (const auto& runs : sbd_runs) {
+      sbd.push_back(medianOf(runs));
+      printResult(bench, sbd.back());
+    }
+    for (std::size_t t = 1; t < sbd.size(); ++t) {
+      const double scaling = sbd[0].median_ms / sbd[t].median_ms;
+      if (bench.json) {
+        std::printf(
+            "{\"engine\": \"scaling\", \"n\": %d, \"threads\": %d, \"over_threads\": %d, "
+            "\"speedup\": %.4f}\n",
+            n, sbd[t].threads, sbd[0].threads, scaling);
+      } else {
+        std::printf("%-9s %6d   %d threads are %.2fx as fast as %d\n", "scaling", n, sbd[t].threads, scaling,
+                    sbd[0].threads);
+      }
+    }
     if (bullet_runs.empty()) continue;
     const BenchResult bullet = medianOf(bullet_runs);
     printResult(bench, bullet);
-    const double speedup = bullet.median_ms / sbd.median_ms;
-    const double stretch_ratio = bullet.final_metrics.max_stretch / sbd.final_metrics.max_stretch;
+    const double speedup = bullet.median_ms / sbd[0].median_ms;
+    const double stretch_ratio = bullet.final_metrics.max_stretch / sbd[0].final_metrics.max_stretch;
     if (bench.json) {
       std::printf(
           "{\"engine\": \"ratio\", \"n\": %d, \"bullet_ms_over_sbd_cloth_ms\": %.4f, "
@@ -312,8 +360,9 @@ int main(int argc, char** argv) {
           n, speedup, stretch_ratio);
     } else {
       std::printf(
-          "%-9s %6d   sbd_cloth is %.2fx faster per step; bullet's max stretch is %.2fx sbd_cloth's\n",
-          "ratio", n, speedup, stretch_ratio);
+          "%-9s %6d   sbd_cloth (%d threads) is %.2fx faster per step; bullet's max stretch is %.2fx "
+          "sbd_cloth's\n",
+          "ratio", n, sbd[0].threads, speedup, stretch_ratio);
     }
     std::fflush(stdout);
   }

@@ -44,6 +44,10 @@ solver:
   # Speed limit of free vertices, m/s (> 0): bounds the energy an unstable setting or a teleported grasp can
   # pump into the cloth. Default: 100.
   max_speed: 100.0
+  # Solver threads (integer >= 0; 0 = all cores). Every count gives bit-identical results. Default: 1 (measured:
+  # on a loaded 2-core machine the second thread pays less than the marker thread it competes with, see
+  # docs/results.md "Speed"). Fixed after start-up.
+  threads: 1
   # Gravity [x, y, z] in the cloth frame, m/s^2 (finite). Default: [0.0, 0.0, -9.81]. Live-tunable.
   gravity: [0.0, 0.0, -9.81]
 

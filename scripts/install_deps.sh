@@ -18,7 +18,7 @@ packages=(
   python3-tf2-msgs python3-tf2-ros python3-tf2-geometry-msgs python3-rosgraph python3-roslib
   python3-numpy python3-matplotlib python3-pil
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
-  libtinyobjloader-dev libbullet-dev
+  libtinyobjloader-dev libbullet-dev libtbb-dev
   clang-14 libclang-rt-14-dev
   rviz xvfb imagemagick
 )

@@ -8,20 +8,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "parallel.h"
 #include "stages.h"
 
 namespace sbd_cloth {
 namespace {
-
-/// Chunks one after another on the calling thread.
-class SerialChunks : public ParallelChunks {
- public:
-  int threads() const override { return 1; }
-  void forChunks(std::size_t count, std::size_t chunk, const ChunkBody& body) const override {
-    for (std::size_t c = 0, begin = 0; begin < count; ++c, begin += chunk)
-      body(c, begin, std::min(count, begin + chunk));
-  }
-};
 
 /// Pose a fraction of the way from `from` to `to`: linear in translation, slerp in rotation.
 Isometry3 interpolate(const Isometry3& from, const Isometry3& to, double fraction) {
@@ -37,6 +28,7 @@ ClothSolver::ClothSolver(const ClothMesh& mesh, const SolverOptions& options) : 
   const std::string problems = options.validate();
   if (!problems.empty()) throw std::invalid_argument("solver options: " + problems);
   validateMesh(mesh, "mesh");
+  parallel_ = std::make_unique<TbbChunks>(resolveThreadCount(options.threads));
   topology_ = std::make_unique<MeshTopology>(mesh);
 
   const std::size_t vertex_count = mesh.vertexCount();
@@ -59,6 +51,7 @@ ClothSolver::ClothSolver(const ClothMesh& mesh, const SolverOptions& options) : 
   state_.held_impulse.assign(vertex_count, Vec3::Zero());
   held_force_.assign(vertex_count, Vec3::Zero());
   good_positions_ = state_.positions;
+  damping_sums_.resize((vertex_count + kVerticesPerChunk - 1) / kVerticesPerChunk + 1);
   metrics_calculator_ = std::make_unique<MetricsCalculator>(*topology_, mesh.positions, triangles_);
   ring_search_ = std::make_unique<KRingSearch>(*topology_);
   buildStages(mesh);
@@ -137,6 +130,8 @@ void ClothSolver::setOptions(const SolverOptions& options) {
         "construction");
   }
   const bool spring_compliance_changed = next.spring_compliance != now.spring_compliance;
+  if (options.threads != options_.threads)
+    parallel_ = std::make_unique<TbbChunks>(resolveThreadCount(options.threads));
   options_ = options;
   if (spring_compliance_changed) {
     for (const auto& stage : stages_) stage->optionsChanged(options_);
@@ -193,8 +188,7 @@ void ClothSolver::substep(double h, double fraction) {
   context.damping_over_h = options_.strain_damping / h;
   context.accumulate_lambda = options_.iterations > 1;
   context.options = &options_;
-  static const SerialChunks serial;
-  context.parallel = &serial;
+  context.parallel = parallel_.get();
   for (const auto& stage : stages_) stage->beginSubstep(state_, context);
   for (int iteration = 0; iteration < options_.iterations; ++iteration) {
     for (const auto& stage : stages_) {
@@ -209,13 +203,16 @@ void ClothSolver::substep(double h, double fraction) {
 
 void ClothSolver::predictPositions(double h, double fraction) {
   const Vec3 gravity_step = h * options_.gravity;
-  for (std::size_t v = 0; v < state_.positions.size(); ++v) {
-    state_.previous_positions[v] = state_.positions[v];
-    if (state_.inverse_masses[v] > 0.0) {
-      state_.velocities[v] += gravity_step;
-      state_.positions[v] += h * state_.velocities[v];
-    }
-  }
+  parallel_->forChunks(state_.vertexCount(), kVerticesPerChunk,
+                       [&](std::size_t, std::size_t begin, std::size_t end) {
+                         for (std::size_t v = begin; v < end; ++v) {
+                           state_.previous_positions[v] = state_.positions[v];
+                           if (state_.inverse_masses[v] > 0.0) {
+                             state_.velocities[v] += gravity_step;
+                             state_.positions[v] += h * state_.velocities[v];
+                           }
+                         }
+                       });
   for (const KinematicGroup& group : groups_) {
     if (!group.active) continue;
     const Isometry3 pose = interpolate(group.start_pose, group.target_pose, fraction);
@@ -227,44 +224,73 @@ void ClothSolver::predictPositions(double h, double fraction) {
 void ClothSolver::updateVelocities(double h) {
   const double inverse_h = 1.0 / h;
   const double drag = std::exp(-options_.air_drag * h);
-  for (std::size_t v = 0; v < state_.positions.size(); ++v) {
-    state_.velocities[v] = (state_.positions[v] - state_.previous_positions[v]) * inverse_h;
-    if (state_.inverse_masses[v] > 0.0) state_.velocities[v] *= drag;
-  }
+  parallel_->forChunks(
+      state_.vertexCount(), kVerticesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
+        for (std::size_t v = begin; v < end; ++v) {
+          state_.velocities[v] = (state_.positions[v] - state_.previous_positions[v]) * inverse_h;
+          if (state_.inverse_masses[v] > 0.0) state_.velocities[v] *= drag;
+        }
+      });
   if (options_.deformation_damping > 0.0) applyDeformationDamping(h);
   // Last, so that nothing after it speeds a vertex up again.
   const double max_speed_squared = options_.max_speed * options_.max_speed;
-  for (std::size_t v = 0; v < state_.positions.size(); ++v) {
-    const double speed_squared = state_.velocities[v].squaredNorm();
-    if (state_.inverse_masses[v] > 0.0 && speed_squared > max_speed_squared)
-      state_.velocities[v] *= options_.max_speed / std::sqrt(speed_squared);
-  }
+  parallel_->forChunks(state_.vertexCount(), kVerticesPerChunk,
+                       [&](std::size_t, std::size_t begin, std::size_t end) {
+                         for (std::size_t v = begin; v < end; ++v) {
+                           const double speed_squared = state_.velocities[v].squaredNorm();
+                           if (state_.inverse_masses[v] > 0.0 && speed_squared > max_speed_squared)
+                             state_.velocities[v] *= options_.max_speed / std::sqrt(speed_squared);
+                         }
+                       });
 }
 
 // Mueller et al. 2007, "Position Based Dynamics", section 3.5: velocities move towards the best-fit rigid
 // motion (centre-of-mass velocity plus angular velocity omega = I^-1 L) of the free vertices, which damps
 // deformation without slowing down the cloth as a whole. The fraction 1 - exp(-rate h) makes the damping per
-// second independent of the substep length.
+// second independent of the substep length. The sums are taken per chunk of kVerticesPerChunk vertices and
+// the chunks added in chunk order, so that they do not depend on the thread count.
 void ClothSolver::applyDeformationDamping(double h) {
-  double mass = 0.0;
-  Vec3 center = Vec3::Zero();
-  Vec3 momentum = Vec3::Zero();
-  for (std::size_t v = 0; v < state_.positions.size(); ++v) {
-    if (state_.inverse_masses[v] == 0.0) continue;
-    mass += masses_[v];
-    center += masses_[v] * state_.positions[v];
-    momentum += masses_[v] * state_.velocities[v];
+  const std::size_t vertex_count = state_.vertexCount();
+  parallel_->forChunks(vertex_count, kVerticesPerChunk,
+                       [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+                         DampingSums& sums = damping_sums_[chunk];
+                         sums = DampingSums{};
+                         for (std::size_t v = begin; v < end; ++v) {
+                           if (state_.inverse_masses[v] == 0.0) continue;
+                           sums.mass += masses_[v];
+                           sums.center += masses_[v] * state_.positions[v];
+                           sums.momentum += masses_[v] * state_.velocities[v];
+                         }
+                       });
+  const std::size_t chunks = (vertex_count + kVerticesPerChunk - 1) / kVerticesPerChunk;
+  double mass = damping_sums_[0].mass;
+  Vec3 center = damping_sums_[0].center;
+  Vec3 momentum = damping_sums_[0].momentum;
+  for (std::size_t c = 1; c < chunks; ++c) {
+    mass += damping_sums_[c].mass;
+    center += damping_sums_[c].center;
+    momentum += damping_sums_[c].momentum;
   }
   if (mass == 0.0) return;
   center /= mass;
   const Vec3 center_velocity = momentum / mass;
-  Vec3 angular_momentum = Vec3::Zero();
-  Mat3 inertia = Mat3::Zero();
-  for (std::size_t v = 0; v < state_.positions.size(); ++v) {
-    if (state_.inverse_masses[v] == 0.0) continue;
-    const Vec3 r = state_.positions[v] - center;
-    angular_momentum += masses_[v] * r.cross(state_.velocities[v]);
-    inertia += masses_[v] * (r.squaredNorm() * Mat3::Identity() - r * r.transpose());
+  parallel_->forChunks(
+      vertex_count, kVerticesPerChunk, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+        DampingSums& sums = damping_sums_[chunk];
+        sums.angular_momentum.setZero();
+        sums.inertia.setZero();
+        for (std::size_t v = begin; v < end; ++v) {
+          if (state_.inverse_masses[v] == 0.0) continue;
+          const Vec3 r = state_.positions[v] - center;
+          sums.angular_momentum += masses_[v] * r.cross(state_.velocities[v]);
+          sums.inertia += masses_[v] * (r.squaredNorm() * Mat3::Identity() - r * r.transpose());
+        }
+      });
+  Vec3 angular_momentum = damping_sums_[0].angular_momentum;
+  Mat3 inertia = damping_sums_[0].inertia;
+  for (std::size_t c = 1; c < chunks; ++c) {
+    angular_momentum += damping_sums_[c].angular_momentum;
+    inertia += damping_sums_[c].inertia;
   }
   // A cloth collapsed to a line or a point has a singular inertia tensor; damp towards translation only then.
   const Eigen::LDLT<Mat3> ldlt(inertia);
@@ -274,11 +300,13 @@ void ClothSolver::applyDeformationDamping(double h) {
     if (!omega.allFinite()) omega.setZero();
   }
   const double fraction = 1.0 - std::exp(-options_.deformation_damping * h);
-  for (std::size_t v = 0; v < state_.positions.size(); ++v) {
-    if (state_.inverse_masses[v] == 0.0) continue;
-    const Vec3 rigid = center_velocity + omega.cross(state_.positions[v] - center);
-    state_.velocities[v] += fraction * (rigid - state_.velocities[v]);
-  }
+  parallel_->forChunks(vertex_count, kVerticesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) {
+      if (state_.inverse_masses[v] == 0.0) continue;
+      const Vec3 rigid = center_velocity + omega.cross(state_.positions[v] - center);
+      state_.velocities[v] += fraction * (rigid - state_.velocities[v]);
+    }
+  });
 }
 
 bool ClothSolver::stateIsFinite() const {

@@ -64,6 +64,7 @@ std::string SolverOptions::validate() const {
           bending.spring_compliance);
   require(finite_at_least(bending.bending_compliance, 0.0), "bending.bending_compliance", ">= 0",
           bending.bending_compliance);
+  require(threads >= 0, "threads", ">= 0 (0 = all cores)", threads);
   std::string text = problems.str();
   if (!text.empty()) text.pop_back();
   return text;

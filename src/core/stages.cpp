@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "green_strain_batch.h"
+#include "spring_batch.h"
 
 namespace sbd_cloth {
 namespace {
@@ -35,6 +36,10 @@ void resetLambda(std::vector<double>* lambda, std::size_t count, const SubstepCo
 #define SBD_CLOTH_CLONES
 #endif
 
+/// Batches and vertices per parallel chunk: fixed, so that chunk bounds never depend on the thread count.
+constexpr std::size_t kBatchesPerChunk = 64;
+constexpr std::size_t kVerticesPerChunk = 2048;
+
 // `lambda` is null for one iteration per substep: lambda then starts at zero for every constraint.
 SBD_CLOTH_CLONES void solveGreenStrainBatches(const GreenStrainBatch* batches, std::size_t count,
                                               const GreenStrainSubstep& substep, bool damped,
@@ -53,6 +58,45 @@ SBD_CLOTH_CLONES void solveGreenStrainBatches(const GreenStrainBatch* batches, s
   }
 }
 
+SBD_CLOTH_CLONES void solveSpringBatches(const SpringBatch* batches, std::size_t count,
+                                         const XpbdSubstep& step, bool damped, SpringBatchLambda* lambda,
+                                         double* positions, const double* previous,
+                                         const double* inverse_masses) {
+  for (std::size_t b = 0; b < count; ++b) {
+    SpringBatchLambda zero_lambda = {};
+    SpringBatchLambda& batch_lambda = lambda ? lambda[b] : zero_lambda;
+    if (damped) {
+      solveSpringBatch<true>(batches[b], step, positions, previous, inverse_masses, batch_lambda);
+    } else {
+      solveSpringBatch<false>(batches[b], step, positions, previous, inverse_masses, batch_lambda);
+    }
+  }
+}
+
+/// Greedy colouring of items with two or three vertices each: an item takes the lowest colour that no item
+/// before it at one of its vertices has. Returns the colour per item, or -1 where all kMaxColours are taken.
+template <typename VerticesOf>
+std::vector<int> greedyColours(std::size_t item_count, std::size_t vertex_count, VerticesOf vertices_of) {
+  constexpr int kWords = 4;  // 256 colours
+  std::vector<std::uint64_t> used(kWords * vertex_count, 0);
+  std::vector<int> colour(item_count, -1);
+  VertexIndex v[3];
+  for (std::size_t i = 0; i < item_count; ++i) {
+    const int k = vertices_of(i, v);
+    for (int word = 0; word < kWords; ++word) {
+      std::uint64_t taken = 0;
+      for (int j = 0; j < k; ++j) taken |= used[kWords * static_cast<std::size_t>(v[j]) + word];
+      if (taken == ~std::uint64_t{0}) continue;
+      const int bit = __builtin_ctzll(~taken);
+      colour[i] = 64 * word + bit;
+      for (int j = 0; j < k; ++j)
+        used[kWords * static_cast<std::size_t>(v[j]) + word] |= std::uint64_t{1} << bit;
+      break;
+    }
+  }
+  return colour;
+}
+
 }  // namespace
 
 // --- springs -----------------------------------------------------------------------------------------------
@@ -60,22 +104,98 @@ SBD_CLOTH_CLONES void solveGreenStrainBatches(const GreenStrainBatch* batches, s
 SpringStage::SpringStage(std::unique_ptr<SpringNetwork> network, const char* name)
     : network_(std::move(network)), name_(name) {}
 
-void SpringStage::beginSubstep(const SolverState&, const SubstepContext& context) {
-  resetLambda(&lambda_, network_->springs().size(), context);
+SpringStage::~SpringStage() = default;
+
+void SpringStage::heldChanged(VertexIndex v, bool held) {
+  network_->setHeld(v, held);
+  batches_valid_ = false;
 }
 
 void SpringStage::optionsChanged(const SolverOptions& options) {
   network_->setCompliance(options.bending.spring_compliance);
+  batches_valid_ = false;
 }
 
-// One spring at a time, in the network's order (Gauss-Seidel), Mueller et al. 2007 section 3.3 in XPBD form.
+void SpringStage::buildBatches(const SolverState& state) {
+  const std::vector<DistanceSpring>& springs = network_->springs();
+  const double* w = state.inverse_masses.data();
+  std::vector<std::size_t> free_springs;
+  held_springs_.clear();
+  for (std::size_t i = 0; i < springs.size(); ++i) {
+    (w[springs[i].a] > 0.0 && w[springs[i].b] > 0.0 ? free_springs : held_springs_).push_back(i);
+  }
+  const std::vector<int> colour =
+      greedyColours(free_springs.size(), state.vertexCount(), [&](std::size_t i, VertexIndex* v) {
+        v[0] = springs[free_springs[i]].a;
+        v[1] = springs[free_springs[i]].b;
+        return 2;
+      });
+  // Springs no colour was left for (a vertex in more than 256 free springs) join the one-at-a-time list.
+  std::vector<std::size_t> order(free_springs.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return static_cast<unsigned>(colour[a]) < static_cast<unsigned>(colour[b]);
+  });
+  batches_.clear();
+  colour_begin_.clear();
+  int current = -1;
+  const DistanceSpring* members[kernel::kLanes];
+  int count = 0;
+  auto flush = [&] {
+    if (count > 0) batches_.push_back(makeSpringBatch(members, count));
+    count = 0;
+  };
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const int c = colour[order[k]];
+    if (c < 0) {
+      held_springs_.push_back(free_springs[order[k]]);
+      continue;
+    }
+    if (c != current) {
+      flush();
+      colour_begin_.push_back(batches_.size());
+      current = c;
+    }
+    members[count++] = &springs[free_springs[order[k]]];
+    if (count == kernel::kLanes) flush();
+  }
+  flush();
+  colour_begin_.push_back(batches_.size());
+  std::sort(held_springs_.begin(), held_springs_.end());
+  lambda_.assign(batches_.size(), SpringBatchLambda{});
+  held_lambda_.assign(held_springs_.size(), 0.0);
+  batches_valid_ = true;
+}
+
+void SpringStage::beginSubstep(const SolverState& state, const SubstepContext& context) {
+  if (!batches_valid_) buildBatches(state);
+  if (!context.accumulate_lambda) return;
+  std::fill(lambda_.begin(), lambda_.end(), SpringBatchLambda{});
+  std::fill(held_lambda_.begin(), held_lambda_.end(), 0.0);
+}
+
+// Colour by colour in SIMD batches (spring_batch.h), then the springs with a held end one at a time
+// (bending_kernels.h): Mueller et al. 2007 section 3.3 in XPBD form.
 void SpringStage::solve(SolverState& state, const SubstepContext& context) {
   const XpbdSubstep step{context.inverse_h2, context.damping_over_h};
-  LambdaSource lambda{context.accumulate_lambda, lambda_.data(), {}};
+  const bool damped = context.damping_over_h > 0.0;
+  double* x = state.positions[0].data();
+  const double* previous = state.previous_positions[0].data();
+  const double* w = state.inverse_masses.data();
+  for (std::size_t c = 0; c + 1 < colour_begin_.size(); ++c) {
+    const std::size_t first = colour_begin_[c];
+    context.parallel->forChunks(
+        colour_begin_[c + 1] - first, kBatchesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
+          solveSpringBatches(batches_.data() + first + begin, end - begin, step, damped,
+                             context.accumulate_lambda ? lambda_.data() + first + begin : nullptr, x,
+                             previous, w);
+        });
+  }
+  LambdaSource lambda{context.accumulate_lambda, held_lambda_.data(), {}};
   const std::vector<DistanceSpring>& springs = network_->springs();
-  for (std::size_t i = 0; i < springs.size(); ++i) {
-    solveDistanceSpring(springs[i], step, state.positions.data(), state.previous_positions.data(),
-                        state.inverse_masses.data(), lambda.at(i, 1), state.held_impulse.data());
+  for (std::size_t k = 0; k < held_springs_.size(); ++k) {
+    solveDistanceSpring(springs[held_springs_[k]], step, state.positions.data(),
+                        state.previous_positions.data(), w, lambda.at(k, 1), state.held_impulse.data());
   }
 }
 
@@ -139,7 +259,10 @@ void StrainTriangleStage::buildSolveOrder(std::size_t vertex_count) {
                    [&color](int a, int b) { return color[a] < color[b]; });
 
   batches_.clear();
+  colour_begin_.clear();
   for (std::size_t first = 0; first < solve_order_.size();) {
+    if (first == 0 || color[solve_order_[first]] != color[solve_order_[first - 1]])
+      colour_begin_.push_back(batches_.size());
     const StrainTriangleRest* members[kernel::kLanes];
     int count = 0;
     std::size_t next = first;
@@ -159,6 +282,7 @@ void StrainTriangleStage::buildSolveOrder(std::size_t vertex_count) {
     batches_.push_back(makeGreenStrainBatch(members, count));
     first = next;
   }
+  colour_begin_.push_back(batches_.size());
   batch_lambda_.assign(batches_.size(), BatchLambda{});
 }
 
@@ -180,10 +304,21 @@ void StrainTriangleStage::solve(SolverState& state, const SubstepContext& contex
                                      options.shear_compliance * inverse_h2,
                                      options.stretch_compliance * damping_per_compliance,
                                      options.shear_compliance * damping_per_compliance};
-    solveGreenStrainBatches(batches_.data(), batches_.size(), substep, options.strain_damping > 0.0,
-                            context.accumulate_lambda ? batch_lambda_.data() : nullptr,
-                            state.positions[0].data(), state.previous_positions[0].data(),
-                            state.inverse_masses.data(), state.held_impulse[0].data());
+    // Colour by colour; the batches of a colour share no vertex (held ones included), so they run in
+    // parallel chunks and write disjoint positions and held impulses.
+    const bool damped = options.strain_damping > 0.0;
+    for (std::size_t c = 0; c + 1 < colour_begin_.size(); ++c) {
+      const std::size_t first = colour_begin_[c];
+      context.parallel->forChunks(
+          colour_begin_[c + 1] - first, kBatchesPerChunk,
+          [&](std::size_t, std::size_t begin, std::size_t end) {
+            solveGreenStrainBatches(
+                batches_.data() + first + begin, end - begin, substep, damped,
+                context.accumulate_lambda ? batch_lambda_.data() + first + begin : nullptr,
+                state.positions[0].data(), state.previous_positions[0].data(), state.inverse_masses.data(),
+                state.held_impulse[0].data());
+          });
+    }
     return;
   }
   // Normalised variants: the reference kernel, one triangle at a time, in the same colour order.
@@ -218,12 +353,16 @@ void StrainTriangleStage::solve(SolverState& state, const SubstepContext& contex
 void ObstacleContactStage::solve(SolverState& state, const SubstepContext& context) {
   if (obstacles_.empty()) return;
   const double thickness = context.options->collision_thickness;
-  for (std::size_t v = 0; v < state.vertexCount(); ++v) {
-    if (state.inverse_masses[v] == 0.0) continue;
-    for (const Obstacle& obstacle : obstacles_) {
-      resolveContact(obstacle, thickness, state.previous_positions[v], &state.positions[v]);
-    }
-  }
+  // Each vertex on its own: any split over threads gives the same result.
+  context.parallel->forChunks(
+      state.vertexCount(), kVerticesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
+        for (std::size_t v = begin; v < end; ++v) {
+          if (state.inverse_masses[v] == 0.0) continue;
+          for (const Obstacle& obstacle : obstacles_) {
+            resolveContact(obstacle, thickness, state.previous_positions[v], &state.positions[v]);
+          }
+        }
+      });
 }
 
 }  // namespace sbd_cloth

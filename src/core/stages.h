@@ -15,24 +15,40 @@ namespace sbd_cloth {
 // Defined in green_strain_batch.h, which only stages.cpp includes (its SIMD types stay in one file).
 struct GreenStrainBatch;
 struct BatchLambda;
+struct SpringBatch;
+struct SpringBatchLambda;
 
-/// Distance springs of a SpringNetwork (crossover, adaptive or lod k-ring springs), XPBD, in the network's
-/// order. Owns the network, whose tight springs follow the held vertices (heldChanged()).
+/// Distance springs of a SpringNetwork (crossover, adaptive or lod k-ring springs), XPBD. Owns the network,
+/// whose tight springs follow the held vertices (heldChanged()). The springs between two free vertices are
+/// coloured (no two springs of a colour share a vertex) and solved colour by colour in SIMD batches of four,
+/// the batches of a colour in parallel; the springs with a held end follow, one at a time in the network's
+/// order, because they all add to the held vertices' impulses. The colouring is rebuilt at the next substep
+/// after an attachment or the compliance changes.
 class SpringStage : public ConstraintStage {
  public:
   SpringStage(std::unique_ptr<SpringNetwork> network, const char* name);
+  ~SpringStage() override;
   const char* name() const override { return name_; }
   std::size_t constraintCount() const override { return network_->springs().size(); }
   void beginSubstep(const SolverState& state, const SubstepContext& context) override;
   void solve(SolverState& state, const SubstepContext& context) override;
-  void heldChanged(VertexIndex v, bool held) override { network_->setHeld(v, held); }
+  void heldChanged(VertexIndex v, bool held) override;
   void optionsChanged(const SolverOptions& options) override;
   const SpringNetwork& network() const { return *network_; }
+  /// Colours of the batched springs (after the first substep).
+  std::size_t colourCount() const { return colour_begin_.empty() ? 0 : colour_begin_.size() - 1; }
 
  private:
+  void buildBatches(const SolverState& state);
+
   std::unique_ptr<SpringNetwork> network_;
   const char* name_;
-  std::vector<double> lambda_;  // one per spring, accumulated over a substep's iterations
+  bool batches_valid_ = false;
+  std::vector<SpringBatch> batches_;       // colour by colour
+  std::vector<std::size_t> colour_begin_;  // batches of colour c: [colour_begin_[c], colour_begin_[c + 1])
+  std::vector<SpringBatchLambda> lambda_;  // per batch, accumulated over a substep's iterations
+  std::vector<std::size_t> held_springs_;  // indices into network_->springs(), in network order
+  std::vector<double> held_lambda_;        // per held spring
 };
 
 /// Dihedral-angle elements (Mueller et al. 2007) with compliance options.bending.bending_compliance.
@@ -80,6 +96,7 @@ class StrainTriangleStage : public ConstraintStage {
   const std::vector<StrainTriangleRest>& triangles_;
   std::vector<int> solve_order_;           // triangle indices, colour by colour
   std::vector<GreenStrainBatch> batches_;  // solve_order_ in groups of up to four vertex-disjoint triangles
+  std::vector<std::size_t> colour_begin_;  // batches of colour c: [colour_begin_[c], colour_begin_[c + 1])
   std::vector<double> lambda_;             // 3 per triangle (normalised variants)
   std::vector<BatchLambda> batch_lambda_;  // per batch (Green strain)
 };

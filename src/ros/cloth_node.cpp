@@ -37,6 +37,12 @@ ClothNode::ClothNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
 ClothNode::~ClothNode() {
   pending_done_.notify_all();  // a service still waiting for a tick sees !ros::ok() and answers
   if (command_spinner_) command_spinner_->stop();
+  {
+    std::lock_guard<std::mutex> lock(marker_mutex_);
+    marker_stop_ = true;
+  }
+  marker_wake_.notify_all();
+  if (marker_thread_.joinable()) marker_thread_.join();
 }
 
 ClothNodeOptions ClothNode::readOptions() const {
@@ -114,6 +120,7 @@ bool ClothNode::init() {
   status_start_ = window_start_wall_ = ros::WallTime::now();
   window_start_ros_ = ros::Time::now();
   tick_timer_ = nh_.createTimer(ros::Duration(1.0 / options_.rate_hz), &ClothNode::onTick, this);
+  marker_thread_ = std::thread([this] { markerLoop(); });
   marker_timer_ =
       nh_.createTimer(ros::Duration(1.0 / options_.publish_rate_hz), &ClothNode::onMarkerTimer, this);
 
@@ -392,11 +399,35 @@ void ClothNode::publishState(const ros::Time& stamp) {
   state_pub_.publish(state_);
 }
 
+// On the tick thread, between two ticks: only a copy of the state (240 kB at 100 x 100, into reused buffers).
 void ClothNode::onMarkerTimer(const ros::TimerEvent& /*event*/) {
-  if (markers_pub_.getNumSubscribers() == 0) return;  // filling ~200 kB of points and colours is the cost
-  markers_pub_.publish(markers_->update(solver_->positions(), solver_->pinnedVertices(),
-                                        commands_->graspedVertices(), ros::Time::now()));
-  ++marker_publishes_;
+  if (markers_pub_.getNumSubscribers() == 0) return;  // filling ~6 MB of points and colours is the cost
+  {
+    std::lock_guard<std::mutex> lock(marker_mutex_);
+    marker_frame_.positions = solver_->positions();
+    marker_frame_.pinned = solver_->pinnedVertices();
+    marker_frame_.grasped = commands_->graspedVertices();
+    marker_frame_.stamp = ros::Time::now();
+    marker_frame_ready_ = true;
+  }
+  marker_wake_.notify_one();
+}
+
+// The marker thread: converts the latest frame and publishes it (roscpp's Publisher is thread-safe). Only
+// this thread touches markers_ after start().
+void ClothNode::markerLoop() {
+  MarkerFrame frame;
+  for (;;) {
+    {
+      std::unique_lock<std::mutex> lock(marker_mutex_);
+      marker_wake_.wait(lock, [this] { return marker_stop_ || marker_frame_ready_; });
+      if (marker_stop_) return;
+      std::swap(frame, marker_frame_);  // both keep their capacity: no allocation after the first frames
+      marker_frame_ready_ = false;
+    }
+    markers_pub_.publish(markers_->update(frame.positions, frame.pinned, frame.grasped, frame.stamp));
+    ++marker_publishes_;
+  }
 }
 
 void ClothNode::monitor(double tick_wall_time) {
@@ -436,13 +467,12 @@ void ClothNode::monitor(double tick_wall_time) {
       "%d degenerate; markers %.1f Hz to %u subscriber(s), state to %u",
       achieved_rate_, real_time_factor_, 1e3 * sum_tick_wall_time_ / std::max(1, status_ticks_),
       1e3 * max_tick_wall_time_, 1e3 * period, solver_->metrics().max_stretch,
-      solver_->metrics().degenerate_triangles, marker_publishes_ / status_elapsed,
+      solver_->metrics().degenerate_triangles, marker_publishes_.exchange(0) / status_elapsed,
       markers_pub_.getNumSubscribers(), state_pub_.getNumSubscribers());
   status_start_ = wall_now;
   status_ticks_ = 0;
   sum_tick_wall_time_ = 0.0;
   max_tick_wall_time_ = 0.0;
-  marker_publishes_ = 0;
 }
 
 }  // namespace sbd_cloth

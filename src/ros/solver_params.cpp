@@ -16,6 +16,7 @@ constexpr std::pair<const char*, const char*> kOptionKeys[] = {
     {"substeps", "solver/substeps"},
     {"iterations", "solver/iterations"},
     {"max_speed", "solver/max_speed"},
+    {"threads", "solver/threads"},
     {"gravity", "solver/gravity"},
     {"areal_density", "material/areal_density"},
     {"stretch_compliance", "material/stretch_compliance"},
@@ -207,6 +208,7 @@ SolverOptions loadSolverOptions(const ros::NodeHandle& nh) {
   o.substeps = readInt(nh, "solver/substeps", o.substeps, "(substeps per tick, >= 1)");
   o.iterations = readInt(nh, "solver/iterations", o.iterations, "(iterations per substep, >= 1)");
   o.max_speed = readDouble(nh, "solver/max_speed", o.max_speed, "(> 0, in m/s)");
+  o.threads = readInt(nh, "solver/threads", o.threads, "(solver threads, >= 0; 0 = all cores)");
   const std::vector<double> gravity = readDoubleList(
       nh, "solver/gravity", 3, {o.gravity.x(), o.gravity.y(), o.gravity.z()}, "[x, y, z] in m/s^2");
   o.gravity = Vec3(gravity[0], gravity[1], gravity[2]);
@@ -285,7 +287,8 @@ std::vector<VertexIndex> loadPins(const ros::NodeHandle& nh, std::size_t vertex_
 
 std::string describeSolverOptions(const SolverOptions& o) {
   std::ostringstream out;
-  out << o.substeps << " substeps x " << o.iterations << " iteration(s), gravity " << formatVec(o.gravity)
+  out << o.substeps << " substeps x " << o.iterations << " iteration(s), " << o.threads
+      << (o.threads == 0 ? " (all cores)" : "") << " thread(s), gravity " << formatVec(o.gravity)
       << " m/s^2, areal density " << o.areal_density << " kg/m^2, stretch / shear compliance "
       << o.stretch_compliance << " / " << o.shear_compliance << " m/N, damping strain " << o.strain_damping
       << " s, deformation " << o.deformation_damping << " 1/s, air drag " << o.air_drag

@@ -5,6 +5,9 @@
 #include <sbd_cloth/core/cloth_solver.h>
 
 #include <cmath>
+#include <random>
+
+#include "spring_batch.h"
 
 namespace sbd_cloth {
 namespace {
@@ -209,6 +212,58 @@ double foldAngle(const std::vector<Vec3>& x) {
   const Vec3 n0 = (x[0] - x[2]).cross(x[1] - x[2]).normalized();
   const Vec3 n1 = (x[1] - x[3]).cross(x[0] - x[3]).normalized();
   return std::acos(std::clamp(n0.dot(n1), -1.0, 1.0));
+}
+
+// The stage's SIMD spring batch (spring_batch.h) against solveDistanceSpring, lane by lane: stretched,
+// compressed bilateral, slack tension-only (no correction) and a three-lane batch, with and without damping.
+TEST(BendingKernels, SpringBatchMatchesTheReferenceKernelLaneByLane) {
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> jitter(-0.05, 0.05);
+  std::vector<Vec3> rest(8), previous(8), start(8);
+  for (int v = 0; v < 8; ++v) {
+    rest[v] = Vec3(0.1 * (v % 2), 0.2 * (v / 2), 0.0);
+    previous[v] = rest[v] + Vec3(jitter(random), jitter(random), jitter(random));
+    start[v] = previous[v] + Vec3(jitter(random), jitter(random), jitter(random));
+  }
+  start[7] = start[6] + 0.5 * (rest[7] - rest[6]);  // spring 3 is compressed to half its rest length
+  std::vector<double> inverse_masses = {40, 60, 50, 70, 45, 55, 65, 35};
+  std::vector<DistanceSpring> springs;
+  for (int k = 0; k < 4; ++k) {
+    const double length = (rest[2 * k] - rest[2 * k + 1]).norm();
+    springs.push_back({2 * k, 2 * k + 1, length, 1e-6 * (k + 1), k == 3});
+  }
+  const double h = 1.0 / 600.0;
+  for (const int count : {4, 3}) {
+    for (const double beta : {0.0, 0.01}) {
+      const XpbdSubstep step{1.0 / (h * h), beta / h};
+      std::vector<Vec3> expected = start;
+      std::vector<Vec3> held(8, Vec3::Zero());
+      double expected_lambda[4] = {0, 0, 0, 0};
+      for (int k = 0; k < count; ++k) {
+        solveDistanceSpring(springs[k], step, expected.data(), previous.data(), inverse_masses.data(),
+                            &expected_lambda[k], held.data());
+      }
+      const DistanceSpring* members[4] = {&springs[0], &springs[1], &springs[2], &springs[3]};
+      const SpringBatch batch = makeSpringBatch(members, count);
+      std::vector<Vec3> actual = start;
+      SpringBatchLambda lambda = {};
+      if (beta > 0.0) {
+        solveSpringBatch<true>(batch, step, actual[0].data(), previous[0].data(), inverse_masses.data(),
+                               lambda);
+      } else {
+        solveSpringBatch<false>(batch, step, actual[0].data(), previous[0].data(), inverse_masses.data(),
+                                lambda);
+      }
+      for (int v = 0; v < 8; ++v) {
+        EXPECT_LT((actual[v] - expected[v]).norm(), 1e-14) << "vertex " << v << " beta " << beta;
+      }
+      for (int k = 0; k < count; ++k) EXPECT_DOUBLE_EQ(lambda.value[k], expected_lambda[k]) << k;
+      // Not vacuous: the stretched springs moved; the slack tension-only spring 3 and unused lanes did not.
+      EXPECT_GT((actual[0] - start[0]).norm(), 1e-6);
+      EXPECT_EQ(actual[6], start[6]);
+      EXPECT_EQ(actual[7], start[7]);
+    }
+  }
 }
 
 TEST(BendingKernels, DihedralAndIsometricUnfoldAFoldedStencilEitherWay) {

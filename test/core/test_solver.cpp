@@ -404,6 +404,46 @@ TEST(ClothSolver, SameInputsGiveBitIdenticalStates) {
   EXPECT_EQ(std::memcmp(first.data(), second.data(), first.size() * sizeof(Vec3)), 0);
 }
 
+// The colours and per-vertex loops are split into chunks of a fixed size and the damping sums are added chunk
+// by chunk in order: 1, 2 and 3 threads give the same bits, with pins, a moving grasp (tight springs added
+// and removed, the spring colouring rebuilt), obstacles, damping and several iterations.
+TEST(ClothSolver, EveryThreadCountGivesBitIdenticalStates) {
+  for (const int iterations : {1, 2}) {
+    auto simulate = [iterations](int threads) {
+      const int n = 48;  // 2304 vertices: two vertex chunks, several batch chunks per colour
+      SolverOptions options;
+      options.threads = threads;
+      options.iterations = iterations;
+      options.strain_damping = iterations > 1 ? 0.01 : 0.0;
+      ClothSolver solver(hangingGrid(n), options);
+      EXPECT_EQ(solver.threadCount(), threads);
+      solver.pin(0);
+      const GroupId group = solver.addKinematicGroup({n - 1}, Isometry3::Identity());
+      solver.setObstacles(
+          {Obstacle::sphere(Vec3(0.5, 0.2, 1.2), 0.2), Obstacle::plane(Vec3(0, 0, 0.9), Vec3::UnitZ())});
+      for (int s = 0; s < 40; ++s) {
+        if (s == 13) solver.pin(n * (n - 1));
+        if (s == 26) solver.unpin(n * (n - 1));
+        solver.setGroupTarget(group, Isometry3(Eigen::Translation3d(0.0, 0.3 * s / 40.0, -0.2 * s / 40.0)));
+        solver.step(kStep);
+      }
+      EXPECT_FALSE(solver.metrics().recovered);
+      return std::make_pair(solver.positions(), solver.groupForce(group));
+    };
+    const auto one = simulate(1);
+    for (const int threads : {2, 3}) {
+      const auto other = simulate(threads);
+      ASSERT_EQ(one.first.size(), other.first.size());
+      EXPECT_EQ(std::memcmp(one.first.data(), other.first.data(), one.first.size() * sizeof(Vec3)), 0)
+          << threads << " threads, " << iterations << " iteration(s)";
+      EXPECT_EQ(std::memcmp(one.second.data(), other.second.data(), sizeof(Vec3)), 0);
+    }
+  }
+  SolverOptions options;
+  options.threads = -1;
+  EXPECT_EQ(options.validate(), "threads must be >= 0 (0 = all cores), got -1");
+}
+
 TEST(ClothSolver, SteppingAllocatesNothing) {
   const int n = 12;
   for (bool normalized : {false, true}) {

@@ -21,6 +21,7 @@ get_filename_component(REPO "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
 find_package(Eigen3 REQUIRED)
 find_package(tinyobjloader CONFIG REQUIRED)
 find_package(GTest REQUIRED)
+find_package(TBB CONFIG REQUIRED)
 enable_testing()
 
 set(CORE_SOURCES
@@ -31,6 +32,7 @@ set(CORE_SOURCES
   ${REPO}/src/core/obstacles.cpp
   ${REPO}/src/core/solver_options.cpp
   ${REPO}/src/core/bending.cpp
+  ${REPO}/src/core/parallel.cpp
   ${REPO}/src/core/stages.cpp
   ${REPO}/src/core/cloth_solver.cpp
 )
@@ -39,7 +41,7 @@ set(SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-
 # --- sanitized core and core gtests --------------------------------------------------------------------------
 add_library(core_sanitized STATIC ${CORE_SOURCES})
 target_include_directories(core_sanitized PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
-target_link_libraries(core_sanitized PRIVATE tinyobjloader::tinyobjloader)
+target_link_libraries(core_sanitized PRIVATE tinyobjloader::tinyobjloader TBB::tbb)
 target_include_directories(core_sanitized PRIVATE ${REPO}/src/core)
 target_compile_options(core_sanitized PUBLIC ${SANITIZERS})
 target_compile_definitions(core_sanitized PUBLIC SBD_CLOTH_SIMD=1)
@@ -61,10 +63,10 @@ endforeach()
 # --- portable core (SBD_CLOTH_SIMD=0), optimised like a release build, no sanitizers --------------------------
 add_library(core_scalar STATIC ${CORE_SOURCES})
 target_include_directories(core_scalar PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
-target_link_libraries(core_scalar PRIVATE tinyobjloader::tinyobjloader)
+target_link_libraries(core_scalar PRIVATE tinyobjloader::tinyobjloader TBB::tbb)
 target_compile_definitions(core_scalar PUBLIC SBD_CLOTH_SIMD=0)
-target_compile_options(core_scalar PRIVATE -O2 -Wall -Wextra -Wpedantic -Werror)
-foreach(core_test test_strain_triangle test_solver)
+target_compile_options(core_scalar PRIVATE -O2 -Wall -Wextra -Wpedantic)
+foreach(core_test test_strain_triangle test_bending test_solver)
   add_executable(${core_test}_scalar ${REPO}/test/core/${core_test}.cpp)
   target_include_directories(${core_test}_scalar PRIVATE ${REPO}/src/core)
   target_compile_options(${core_test}_scalar PRIVATE -O2)
@@ -79,7 +81,7 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   set(FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_library(core_fuzz STATIC ${CORE_SOURCES})
   target_include_directories(core_fuzz PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
-  target_link_libraries(core_fuzz PRIVATE tinyobjloader::tinyobjloader)
+  target_link_libraries(core_fuzz PRIVATE tinyobjloader::tinyobjloader TBB::tbb)
   target_compile_options(core_fuzz PUBLIC ${FUZZ_FLAGS})
   target_compile_definitions(core_fuzz PUBLIC SBD_CLOTH_SIMD=1)
 

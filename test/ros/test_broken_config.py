@@ -88,6 +88,14 @@ class BrokenConfigTest(unittest.TestCase):
     def test_zero_substeps(self):
         self.run_refused('broken_substeps', '/broken_substeps/solver/substeps: expected >= 1, got 0')
 
+    def test_negative_threads(self):
+        self.run_refused('broken_threads', '/broken_threads/solver/threads: expected >= 0 (0 = all cores), got -1')
+
+    def test_fractional_threads(self):
+        self.run_refused('broken_threads_fraction',
+                         '/broken_threads_fraction/solver/threads: expected an integer (solver threads, >= 0; 0 = '
+                         'all cores), got the number 1.5')
+
     def test_unknown_bending_model(self):
         self.run_refused('broken_model', "/broken_model/bending/model: expected one of 'none', 'crossover', "
                                          "'dihedral', 'isometric', 'adaptive', 'lod', got the string 'springy'")

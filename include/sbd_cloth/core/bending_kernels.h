@@ -29,7 +29,7 @@ inline void solveDistanceSpring(const DistanceSpring& s, const XpbdSubstep& step
   const double length = d.norm();
   if (!(length > 1e-12)) return;
   if (s.tension_only && length <= s.rest_length) return;
-  const Vec3 n = d / length;  // grad_a C = n, grad_b C = -n
+  const Vec3 n = (1.0 / length) * d;  // grad_a C = n, grad_b C = -n (one division, as the SIMD batches)
   const double alpha_tilde = s.compliance * step.inverse_h2;
   const double gamma = s.compliance * step.damping_over_h;
   const double rate = gamma != 0.0 ? gamma * n.dot((x[s.a] - previous[s.a]) - (x[s.b] - previous[s.b])) : 0.0;

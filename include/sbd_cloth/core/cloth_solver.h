@@ -2,8 +2,9 @@
 // kinematic groups (grasps), obstacle contact, per-step metrics and rollback on non-finite states.
 //
 // Units are SI throughout and positions are in the cloth frame. The solver is deterministic: the same mesh,
-// options and calls give bit-identical states in the same build. Internally it is a SolverState and an
-// ordered list of constraint stages (constraint_stage.h; docs/algorithm.md, "Solver stages").
+// options and calls give bit-identical states in the same build, whatever options.threads is. Internally it
+// is a SolverState and an ordered list of constraint stages (constraint_stage.h; docs/algorithm.md, "Solver
+// stages").
 #pragma once
 
 #include <sbd_cloth/core/bending.h>
@@ -111,6 +112,8 @@ class ClothSolver {
   std::vector<const ConstraintStage*> stages() const;
   /// Ring levels in use (adaptive and lod; zero otherwise).
   const BendingLevels& bendingLevels() const { return bending_levels_; }
+  /// Threads the solver runs on (options().threads resolved: 0 = all cores).
+  int threadCount() const { return parallel_->threads(); }
   /// Simulated time since construction, s.
   double time() const { return time_; }
 
@@ -150,9 +153,19 @@ class ClothSolver {
 
   SolverState state_;
   std::vector<double> masses_;
-  std::vector<int> holder_;           // kFree, kPinned, kIsolated or a group slot
-  std::vector<Vec3> held_force_;      // reported force per held vertex, from the last step
+  std::vector<int> holder_;       // kFree, kPinned, kIsolated or a group slot
+  std::vector<Vec3> held_force_;  // reported force per held vertex, from the last step
   std::vector<KinematicGroup> groups_;
+
+  std::unique_ptr<ParallelChunks> parallel_;  // the threads of options_.threads
+  /// Vertices per parallel chunk of the per-vertex loops: fixed, so results do not depend on the threads.
+  static constexpr std::size_t kVerticesPerChunk = 2048;
+  struct DampingSums {  // one chunk's share of applyDeformationDamping()'s sums
+    double mass = 0.0;
+    Vec3 center = Vec3::Zero(), momentum = Vec3::Zero(), angular_momentum = Vec3::Zero();
+    Mat3 inertia = Mat3::Zero();
+  };
+  std::vector<DampingSums> damping_sums_;
 
   // The constraint stages in the order they run; the typed pointers below point into this list.
   std::vector<std::unique_ptr<ConstraintStage>> stages_;

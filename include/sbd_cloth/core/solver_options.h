@@ -103,6 +103,12 @@ struct SolverOptions {
 
   BendingOptions bending;
 
+  // --- threads ---
+  /// Threads the solver uses (0 = all cores this process may use). The colours of the springs and triangles
+  /// and the per-vertex loops are split into chunks of a fixed size, so every thread count gives
+  /// bit-identical results. Default 1: see docs/results.md ("Speed") for the measured reason.
+  int threads = 1;
+
   /// Empty when every option is usable, else one line per problem naming the option.
   std::string validate() const;
 };

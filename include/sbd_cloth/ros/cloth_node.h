@@ -26,12 +26,14 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace sbd_cloth {
@@ -130,8 +132,24 @@ class ClothNode {
   int status_ticks_ = 0;
   double max_tick_wall_time_ = 0.0;
   double sum_tick_wall_time_ = 0.0;
-  int marker_publishes_ = 0;
+  std::atomic<int> marker_publishes_{0};  // counted by the marker thread, read and reset by the status line
   ros::WallTime status_start_;
+
+  // Marker thread: the tick thread's marker timer copies the state into `marker_frame_` and wakes it; it
+  // converts and publishes off the tick thread (~6 MB of points and colours at 100 x 100). A frame it has not
+  // taken yet is overwritten by the next one: markers never queue up behind the simulation.
+  struct MarkerFrame {
+    std::vector<Vec3> positions;
+    std::vector<VertexIndex> pinned, grasped;
+    ros::Time stamp;
+  };
+  void markerLoop();
+  std::mutex marker_mutex_;
+  std::condition_variable marker_wake_;
+  MarkerFrame marker_frame_;
+  bool marker_frame_ready_ = false;
+  bool marker_stop_ = false;
+  std::thread marker_thread_;
 
   // Declared last: destroyed (stopped) first, before anything its callbacks use.
   ros::CallbackQueue command_queue_;
