@@ -120,6 +120,7 @@ void SpringStage::buildBatches(const SolverState& state) {
   const std::vector<DistanceSpring>& springs = network_->springs();
   const double* w = state.inverse_masses.data();
   std::vector<std::size_t> free_springs;
+  free_springs.reserve(springs.size());
   held_springs_.clear();
   for (std::size_t i = 0; i < springs.size(); ++i) {
     (w[springs[i].a] > 0.0 && w[springs[i].b] > 0.0 ? free_springs : held_springs_).push_back(i);
@@ -136,7 +137,14 @@ void SpringStage::buildBatches(const SolverState& state) {
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return static_cast<unsigned>(colour[a]) < static_cast<unsigned>(colour[b]);
   });
-  batches_.clear();
+  // Exactly as many batches as needed, in fresh storage: no growth by doubling (at 250 x 250 that transient
+  // was tens of MB of peak memory).
+  std::vector<std::size_t> per_colour(257, 0);
+  for (const int c : colour) ++per_colour[c < 0 ? 256 : c];
+  std::size_t batch_count = 0;
+  for (int c = 0; c < 256; ++c) batch_count += (per_colour[c] + kernel::kLanes - 1) / kernel::kLanes;
+  std::vector<SpringBatch>().swap(batches_);
+  batches_.reserve(batch_count);
   colour_begin_.clear();
   int current = -1;
   const DistanceSpring* members[kernel::kLanes];
@@ -162,6 +170,7 @@ void SpringStage::buildBatches(const SolverState& state) {
   flush();
   colour_begin_.push_back(batches_.size());
   std::sort(held_springs_.begin(), held_springs_.end());
+  std::vector<SpringBatchLambda>().swap(lambda_);
   lambda_.assign(batches_.size(), SpringBatchLambda{});
   held_lambda_.assign(held_springs_.size(), 0.0);
   batches_valid_ = true;
