@@ -4,8 +4,9 @@
     sbd_cloth_bench --n 25,50,100,150,200 --hang corner --seconds 1 --threads 1,2 --peer bullet --json > speed.json
     scripts/plot_speed.py speed.json docs/img/speed_vs_n.png
 
-One line per engine and thread count: median ms per 1/60 s step against n (n x n vertices), log-log, with the
-60 Hz budget of 16.7 ms drawn in. Also prints the numbers as a markdown table (wall median, wall minimum and CPU
+Per engine (sbd_cloth one thread, Bullet) the median process CPU time per 1/60 s step against n (n x n
+vertices), which a loaded machine disturbs least, and per sbd_cloth thread count the fastest wall time per step
+(dashed), log-log, with the 60 Hz budget of 16.7 ms drawn in. Also prints the numbers as a markdown table (wall median, wall minimum and CPU
 median per step, max stretch, degenerate triangles).
 """
 import json
@@ -33,7 +34,10 @@ def main():
                 continue
             label = ('sbd_cloth, %d thread%s' % (row['threads'], '' if row['threads'] == 1 else 's')
                      if row['engine'] == 'sbd_cloth' else 'Bullet btSoftBody')
-            series.setdefault(label, []).append((row['n'], row['ms_per_step']))
+            if row['threads'] == 1 and 'cpu_ms_per_step' in row:
+                series.setdefault(label + ', CPU median', []).append((row['n'], row['cpu_ms_per_step']))
+            if row['engine'] == 'sbd_cloth':
+                series.setdefault(label + ', wall minimum', []).append((row['n'], row['ms_per_step_min']))
             rows.append((row['n'], label, row))
     if not series:
         sys.exit('plot_speed.py: no sbd_cloth or bullet rows in %s' % sys.argv[1])
@@ -46,12 +50,13 @@ def main():
     figure, axes = plt.subplots(figsize=(5.5, 3.6), dpi=100)
     for label, points in sorted(series.items()):
         points.sort()
-        axes.plot([n for n, _ in points], [ms for _, ms in points], marker='o', label=label)
+        axes.plot([n for n, _ in points], [ms for _, ms in points], marker='o', label=label,
+                  linestyle='--' if 'wall' in label else '-')
     axes.axhline(1e3 / 60.0, color='grey', linestyle='--', linewidth=1, label='60 Hz budget')
     axes.set_xscale('log')
     axes.set_yscale('log')
     axes.set_xlabel('n (n x n vertices)')
-    axes.set_ylabel('ms per 1/60 s step (median)')
+    axes.set_ylabel('ms per 1/60 s step')
     axes.set_title('hang corner, lod bending, 10 substeps', fontsize=10)
     axes.grid(True, which='both', alpha=0.3)
     axes.legend(fontsize=8)
