@@ -9,9 +9,16 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-# -Wno-psabi: the solver's four-double vector type (green_strain_batch.h) has a different calling convention
-# with and without AVX; every function taking it is always_inline, so no call crosses that boundary.
-set(SBD_CLOTH_WARNINGS -Wall -Wextra -Wpedantic -Wno-psabi)
+set(SBD_CLOTH_WARNINGS -Wall -Wextra -Wpedantic)
+# The solver's kernels in SIMD lanes (GCC/Clang vector types, compiled for AVX2 + FMA and for any x86-64 and
+# chosen at load time); OFF builds the same kernels on plain arrays, for compilers and targets without them
+# (scripts/native_checks.sh builds and tests the core both ways).
+option(SBD_CLOTH_SIMD "Solver kernels with GCC/Clang vector types and x86-64 target clones" ON)
+if(SBD_CLOTH_SIMD)
+  set(SBD_CLOTH_SIMD_DEFINITION SBD_CLOTH_SIMD=1)
+else()
+  set(SBD_CLOTH_SIMD_DEFINITION SBD_CLOTH_SIMD=0)
+endif()
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp roslib std_msgs std_srvs geometry_msgs visualization_msgs tf2 tf2_ros tf2_eigen diagnostic_updater
@@ -24,6 +31,8 @@ find_package(assimp REQUIRED)
 find_package(urdf REQUIRED)
 # External headers for every target here; users of the exported libraries get them through catkin_package().
 include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${catkin_INCLUDE_DIRS} ${urdf_INCLUDE_DIRS})
+# oneTBB (Debian libtbb-dev): the solver's threads (SolverOptions::threads), a task_arena per solver.
+find_package(TBB CONFIG REQUIRED)
 # Bullet only for sbd_cloth_bench's side-by-side run (single precision, as Debian's default config gives it).
 # Optional: without libbullet-dev the bench still builds and says that its peer is unavailable.
 find_package(Bullet CONFIG QUIET)
@@ -42,7 +51,7 @@ catkin_package(
     dynamic_reconfigure diagnostic_updater
   DEPENDS EIGEN3)
 
-# --- ROS-free core: Eigen, tinyobjloader, assimp and the standard library only -----------------------------------
+# --- ROS-free core: Eigen, tinyobjloader, assimp, oneTBB and the standard library only ----------------------------
 add_library(sbd_cloth_core
   src/core/mesh.cpp
   src/core/obj_loader.cpp
@@ -53,12 +62,17 @@ add_library(sbd_cloth_core
   src/core/obstacle_mesh_file.cpp
   src/core/solver_options.cpp
   src/core/bending.cpp
+  src/core/parallel.cpp
+  src/core/stages.cpp
   src/core/cloth_solver.cpp
   src/core/self_collision.cpp
 )
 target_include_directories(sbd_cloth_core PUBLIC include)
-target_link_libraries(sbd_cloth_core PRIVATE tinyobjloader::tinyobjloader assimp::assimp)
-target_compile_options(sbd_cloth_core PRIVATE ${SBD_CLOTH_WARNINGS})
+target_link_libraries(sbd_cloth_core PRIVATE tinyobjloader::tinyobjloader assimp::assimp TBB::tbb)
+# -fno-math-errno: sqrt in the kernels' lanes compiles to one vector instruction instead of a call per lane that
+# may set errno (nothing here reads errno; the results are the same, sqrt is correctly rounded either way).
+target_compile_options(sbd_cloth_core PRIVATE ${SBD_CLOTH_WARNINGS} -fno-math-errno)
+target_compile_definitions(sbd_cloth_core PRIVATE ${SBD_CLOTH_SIMD_DEFINITION})
 
 # Benchmark of the core solver against Bullet's btSoftBody (timings live here, never in tests).
 add_executable(sbd_cloth_bench bench/sbd_cloth_bench.cpp)
@@ -140,6 +154,11 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(${core_test} sbd_cloth_core ${GTEST_MAIN_LIBRARIES})
     target_compile_options(${core_test} PRIVATE ${SBD_CLOTH_WARNINGS})
     target_compile_definitions(${core_test} PRIVATE SBD_CLOTH_TEST_DATA="${PROJECT_SOURCE_DIR}/test/data")
+  endforeach()
+  # The batched strain and spring kernels' tests read the private headers src/core/*_batch.h.
+  foreach(kernel_test test_strain_triangle test_bending)
+    target_include_directories(${kernel_test} PRIVATE src/core)
+    target_compile_definitions(${kernel_test} PRIVATE ${SBD_CLOTH_SIMD_DEFINITION})
   endforeach()
 
   # The benchmark runs and reports both engines in its JSON format (a smoke test: timings are not checked).

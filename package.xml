@@ -29,6 +29,8 @@
   <depend>assimp</depend>
   <!-- the robot's collision geometry (~robot/description) -->
   <depend>urdf</depend>
+  <!-- oneTBB: the solver's threads (solver/threads) -->
+  <depend>tbb</depend>
   <!-- Bullet only for sbd_cloth_bench's side-by-side run against btSoftBody -->
   <build_depend>bullet</build_depend>
 

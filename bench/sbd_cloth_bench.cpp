@@ -14,6 +14,9 @@
 // capsules) plus a 20,000-triangle mesh sphere, and reports the share of the step the contact stage costs.
 //                   [--self-collision on|off|both]
 // --self-collision both runs every size with self-collision on and off, interleaved, and prints their ratio.
+//                   [--threads 1]
+// --threads N: the solver's threads (SolverOptions::threads; 0 = all cores); a list (--threads 1,2) runs each
+// count in turn, interleaved, so that the scaling comes from one run.
 #include <sbd_cloth/core/cloth_solver.h>
 #include <sbd_cloth/core/obstacle_mesh.h>
 
@@ -22,6 +25,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -49,6 +53,7 @@ struct BenchOptions {
   sbd_cloth::BendingOptions bending;
   bool self_collision_on = false;  // --self-collision on or both
   bool self_collision_off = true;   // --self-collision off (the default, as the solver's) or both
+  std::vector<int> threads = {1};
 };
 
 struct BenchResult {
@@ -57,12 +62,14 @@ struct BenchResult {
   int substeps = 0, iterations = 0;
   std::size_t vertices = 0, triangles = 0, constraints = 0;
   double median_ms = 0.0, min_ms = 0.0;
+  double median_cpu_ms = 0.0;  // process CPU time per step: all threads together, not counting waits
   sbd_cloth::StepMetrics final_metrics;
   int steps = 0;
   std::size_t bending_constraints = 0;
   sbd_cloth::BendingLevels levels;
   double build_ms = 0.0;
   bool self_collision = false;
+  int threads = 1;
 };
 
 [[noreturn]] void usage(const std::string& problem) {
@@ -74,7 +81,7 @@ struct BenchResult {
       " [--normalized] [--json] [--hang corners|corner]"
       " [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0] [--tight-level 0]"
       " [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4] [--obstacles]\n"
-      "  [--self-collision on|off|both]\n",
+      "  [--self-collision on|off|both] [--threads 1]\n",
       problem.c_str());
   std::exit(2);
 }
@@ -150,6 +157,14 @@ BenchOptions parseArguments(int argc, char** argv) {
       options.bending.spring_compliance = parseNumber(flag, value());
     } else if (flag == "--bending-compliance") {
       options.bending.bending_compliance = parseNumber(flag, value());
+    } else if (flag == "--threads") {
+      options.threads.clear();
+      std::stringstream list(value());
+      std::string item;
+      while (std::getline(list, item, ',')) {
+        options.threads.push_back(parseLevel("--threads", item.c_str()));  // 0 = all cores
+      }
+      if (options.threads.empty()) usage("--threads needs a value");
     } else if (flag == "--normalized") {
       options.normalized = true;
     } else if (flag == "--self-collision") {
@@ -171,6 +186,11 @@ BenchOptions parseArguments(int argc, char** argv) {
 
 int stepCount(const BenchOptions& bench) {
   return std::max(1, static_cast<int>(bench.seconds * bench.rate + 0.5));
+}
+
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
 }
 
 void setTimes(std::vector<double> times_ms, BenchResult* result) {
@@ -224,7 +244,7 @@ std::vector<sbd_cloth::Obstacle> benchObstacles() {
   return obstacles;
 }
 
-BenchResult runSbdHangingCloth(int n, const BenchOptions& bench, bool self_collision,
+BenchResult runSbdHangingCloth(int n, const BenchOptions& bench, int threads, bool self_collision,
                                bool with_obstacles = false) {
   sbd_cloth::GridSpec grid;
   grid.nx = grid.ny = n;
@@ -237,6 +257,7 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench, bool self_colli
   options.normalize_stretch = options.normalize_shear = bench.normalized;
   options.bending = bench.bending;
   options.self_collision.enabled = self_collision;
+  options.threads = threads;
   const sbd_cloth::ClothMesh mesh = sbd_cloth::makeGridMesh(grid);
   const auto build_start = std::chrono::steady_clock::now();
   sbd_cloth::ClothSolver solver(mesh, options);
@@ -246,8 +267,12 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench, bool self_colli
   const double build_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - build_start).count();
 
-  std::vector<double> times;
-  for (int s = 0; s < stepCount(bench); ++s) times.push_back(1e3 * solver.step(1.0 / bench.rate).step_time);
+  std::vector<double> times, cpu_times;
+  for (int s = 0; s < stepCount(bench); ++s) {
+    const std::clock_t cpu_start = std::clock();
+    times.push_back(1e3 * solver.step(1.0 / bench.rate).step_time);
+    cpu_times.push_back(1e3 * static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+  }
 
   BenchResult result;
   result.engine = with_obstacles ? "sbd_cloth+obstacles" : "sbd_cloth";
@@ -260,7 +285,9 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench, bool self_colli
   result.bending_constraints = solver.bendingConstraintCount();
   result.levels = solver.bendingLevels();
   result.build_ms = build_ms;
+  result.threads = solver.threadCount();
   setTimes(std::move(times), &result);
+  result.median_cpu_ms = median(std::move(cpu_times));
   result.final_metrics = solver.metrics();
   result.self_collision = self_collision;
   return result;
@@ -289,6 +316,7 @@ BenchResult runBulletHangingCloth(int n, const BenchOptions& bench) {
   result.triangles = mesh.triangleCount();
   result.constraints = run.links;
   setTimes(run.step_ms, &result);
+  result.median_cpu_ms = median(run.step_cpu_ms);
   metrics.compute(run.positions, run.velocities, run.masses, &result.final_metrics);
   return result;
 }
@@ -311,7 +339,8 @@ void printResult(const BenchOptions& bench, const BenchResult& r) {
         "\"max_green_strain\": %.5f, \"degenerate\": %d, \"edges_over_10pct\": %d, \"min_area_ratio\": %.5f, "
         "\"kinetic_energy\": %.6g, \"recoveries\": %d, \"normalized\": %s, \"hang\": \"%s\", \"bending\": "
         "\"%s\", \"bending_constraints\": %zu, \"loose_level\": %d, \"tight_level\": %d, \"build_ms\": "
-        "%.3f, \"self_collision\": %s, \"self_contacts\": %d}\n",
+        "%.3f, \"self_collision\": %s, \"self_contacts\": %d, \"threads\": %d, \"ns_per_vertex_substep\": "
+        "%.3f, \"cpu_ms_per_step\": %.4f}\n",
         r.engine.c_str(), r.n, r.vertices, r.triangles, r.constraints, r.substeps, r.iterations, r.steps,
         bench.repeat, r.median_ms, r.min_ms, r.final_metrics.max_stretch, r.final_metrics.mean_stretch,
         r.final_metrics.max_green_strain, r.final_metrics.degenerate_triangles,
@@ -321,13 +350,14 @@ void printResult(const BenchOptions& bench, const BenchResult& r) {
         sbd ? sbd_cloth::bendingModelName(bench.bending.model)
             : (bench.bullet_bending >= 2 ? "bullet_ring_links" : "none"),
         r.bending_constraints, r.levels.loose, r.levels.tight, r.build_ms, r.self_collision ? "true" : "false",
-        r.final_metrics.self_contacts);
+        r.final_metrics.self_contacts, r.threads,
+        1e6 * r.median_ms / (static_cast<double>(r.vertices) * r.substeps), r.median_cpu_ms);
   } else {
     const std::string levels = std::to_string(r.levels.loose) + "/" + std::to_string(r.levels.tight);
     const std::string engine = r.engine == "sbd_cloth" && r.self_collision ? "sbd_sc" : r.engine;
-    std::printf("%-9s %6d %9zu %10zu %12zu %9zu %7s %14.3f %11.3f %12.4f %11d %8d\n", engine.c_str(), r.n,
-                r.vertices, r.triangles, r.constraints, r.bending_constraints, levels.c_str(), r.median_ms,
-                r.min_ms, r.final_metrics.max_stretch, r.final_metrics.degenerate_triangles,
+    std::printf("%-9s %6d %7d %9zu %10zu %12zu %9zu %7s %14.3f %11.3f %12.4f %11d %8d\n", engine.c_str(), r.n,
+                r.threads, r.vertices, r.triangles, r.constraints, r.bending_constraints, levels.c_str(),
+                r.median_ms, r.min_ms, r.final_metrics.max_stretch, r.final_metrics.degenerate_triangles,
                 r.final_metrics.self_contacts);
   }
   std::fflush(stdout);
@@ -360,16 +390,17 @@ int main(int argc, char** argv) {
                 bench.self_collision_on && bench.self_collision_off ? "on and off"
                 : bench.self_collision_on                          ? "on"
                                                                    : "off");
-    std::printf("\n%-9s %6s %9s %10s %12s %9s %7s %14s %11s %12s %11s %8s\n", "engine", "n", "vertices",
-                "triangles", "constraints", "bending", "levels", "ms/step (med)", "ms (min)", "max stretch",
-                "degenerate", "contacts");
+    std::printf("\n%-9s %6s %7s %9s %10s %12s %9s %7s %14s %11s %12s %11s %8s\n", "engine", "n", "threads",
+                "vertices", "triangles", "constraints", "bending", "levels", "ms/step (med)", "ms (min)",
+                "max stretch", "degenerate", "contacts");
   }
+  const int first_threads = bench.threads.front();
   for (int n : bench.sizes) {
     if (bench.obstacles) {
       std::vector<BenchResult> plain_runs, obstacle_runs;
       for (int r = 0; r < bench.repeat; ++r) {
-        plain_runs.push_back(runSbdHangingCloth(n, bench, false));
-        obstacle_runs.push_back(runSbdHangingCloth(n, bench, false, true));
+        plain_runs.push_back(runSbdHangingCloth(n, bench, first_threads, false));
+        obstacle_runs.push_back(runSbdHangingCloth(n, bench, first_threads, false, true));
       }
       const BenchResult plain = medianOf(plain_runs), with = medianOf(obstacle_runs);
       printResult(bench, plain);
@@ -384,36 +415,53 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
       continue;
     }
-    std::vector<BenchResult> sbd_runs, sbd_off_runs, bullet_runs;
-    // Interleaved, so that the shared machine's load drifts over both engines alike.
+    // Per thread count: the runs with self-collision on and off (either may be empty).
+    std::vector<std::vector<BenchResult>> on_runs(bench.threads.size()), off_runs(bench.threads.size());
+    std::vector<BenchResult> bullet_runs;
+    // Interleaved, so that the shared machine's load drifts over both engines and all variants alike.
     for (int r = 0; r < bench.repeat; ++r) {
-      if (bench.self_collision_on) sbd_runs.push_back(runSbdHangingCloth(n, bench, true));
-      if (bench.self_collision_off) sbd_off_runs.push_back(runSbdHangingCloth(n, bench, false));
+      for (std::size_t t = 0; t < bench.threads.size(); ++t) {
+        if (bench.self_collision_on) on_runs[t].push_back(runSbdHangingCloth(n, bench, bench.threads[t], true));
+        if (bench.self_collision_off) off_runs[t].push_back(runSbdHangingCloth(n, bench, bench.threads[t], false));
+      }
 #ifdef SBD_CLOTH_HAVE_BULLET
       if (bench.peer_bullet) bullet_runs.push_back(runBulletHangingCloth(n, bench));
 #endif
     }
-    if (!sbd_runs.empty()) printResult(bench, medianOf(sbd_runs));
-    if (!sbd_off_runs.empty()) {
-      const BenchResult off = medianOf(sbd_off_runs);
-      printResult(bench, off);
-      if (!sbd_runs.empty()) {
-        const double ratio = medianOf(sbd_runs).median_ms / off.median_ms;
-        if (bench.json) {
-          std::printf("{\"engine\": \"self_collision_ratio\", \"n\": %d, \"on_ms_over_off_ms\": %.4f}\n", n,
-                      ratio);
-        } else {
-          std::printf("%-9s %6d   a step with self-collision costs %.2fx the step without\n", "ratio", n, ratio);
-        }
+    // The medians compared with Bullet and across thread counts: the self-collision runs when there are any.
+    std::vector<BenchResult> sbd;
+    for (std::size_t t = 0; t < bench.threads.size(); ++t) {
+      if (!on_runs[t].empty()) printResult(bench, medianOf(on_runs[t]));
+      if (!off_runs[t].empty()) printResult(bench, medianOf(off_runs[t]));
+      sbd.push_back(medianOf(on_runs[t].empty() ? off_runs[t] : on_runs[t]));
+      if (on_runs[t].empty() || off_runs[t].empty()) continue;
+      const double ratio = medianOf(on_runs[t]).median_ms / medianOf(off_runs[t]).median_ms;
+      if (bench.json) {
+        std::printf(
+            "{\"engine\": \"self_collision_ratio\", \"n\": %d, \"threads\": %d, \"on_ms_over_off_ms\": %.4f}\n",
+            n, bench.threads[t], ratio);
+      } else {
+        std::printf("%-9s %6d   a step with self-collision costs %.2fx the step without (%d threads)\n", "ratio",
+                    n, ratio, bench.threads[t]);
       }
     }
-    // Bullet is compared with the self-collision run when there is one.
-    const BenchResult sbd = medianOf(sbd_runs.empty() ? sbd_off_runs : sbd_runs);
+    for (std::size_t t = 1; t < sbd.size(); ++t) {
+      const double scaling = sbd[0].median_ms / sbd[t].median_ms;
+      if (bench.json) {
+        std::printf(
+            "{\"engine\": \"scaling\", \"n\": %d, \"threads\": %d, \"over_threads\": %d, "
+            "\"speedup\": %.4f}\n",
+            n, sbd[t].threads, sbd[0].threads, scaling);
+      } else {
+        std::printf("%-9s %6d   %d threads are %.2fx as fast as %d\n", "scaling", n, sbd[t].threads, scaling,
+                    sbd[0].threads);
+      }
+    }
     if (bullet_runs.empty()) continue;
     const BenchResult bullet = medianOf(bullet_runs);
     printResult(bench, bullet);
-    const double speedup = bullet.median_ms / sbd.median_ms;
-    const double stretch_ratio = bullet.final_metrics.max_stretch / sbd.final_metrics.max_stretch;
+    const double speedup = bullet.median_ms / sbd[0].median_ms;
+    const double stretch_ratio = bullet.final_metrics.max_stretch / sbd[0].final_metrics.max_stretch;
     if (bench.json) {
       std::printf(
           "{\"engine\": \"ratio\", \"n\": %d, \"bullet_ms_over_sbd_cloth_ms\": %.4f, "
@@ -421,8 +469,9 @@ int main(int argc, char** argv) {
           n, speedup, stretch_ratio);
     } else {
       std::printf(
-          "%-9s %6d   sbd_cloth is %.2fx faster per step; bullet's max stretch is %.2fx sbd_cloth's\n",
-          "ratio", n, speedup, stretch_ratio);
+          "%-9s %6d   sbd_cloth (%d threads) is %.2fx faster per step; bullet's max stretch is %.2fx "
+          "sbd_cloth's\n",
+          "ratio", n, sbd[0].threads, speedup, stretch_ratio);
     }
     std::fflush(stdout);
   }

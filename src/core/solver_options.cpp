@@ -68,6 +68,7 @@ std::string SolverOptions::validate() const {
           self_collision.thickness);
   require(finite_at_least(self_collision.friction, 0.0), "self_collision.friction", ">= 0",
           self_collision.friction);
+  require(threads >= 0, "threads", ">= 0 (0 = all cores)", threads);
   std::string text = problems.str();
   if (!text.empty()) text.pop_back();
   return text;

@@ -8,6 +8,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <new>
+#include <string>
+#include <utility>
+#include <vector>
 
 // Counts heap allocations so a test can check that stepping allocates nothing. Every form of the ordinary
 // operators is replaced, so that each allocation and its release go through the same malloc / free pair (the
@@ -352,6 +355,34 @@ TEST(ClothSolver, NonFiniteStepIsRolledBackAndReported) {
   for (const Vec3& v : solver.velocities()) EXPECT_EQ(v, Vec3::Zero());
 }
 
+// The stage list of constraint_stage.h: bending first, the strain triangles last among the iterated stages,
+// self-collision and then the obstacle contacts once per substep after them; counts come from the stages.
+TEST(ClothSolver, StagesRunInTheDocumentedOrder) {
+  const std::pair<BendingModel, std::vector<std::string>> expected[] = {
+      {BendingModel::kLod, {"lod springs", "strain triangles", "self-collision", "obstacle contacts"}},
+      {BendingModel::kCrossover, {"crossover springs", "strain triangles", "self-collision", "obstacle contacts"}},
+      {BendingModel::kDihedral, {"dihedral", "strain triangles", "self-collision", "obstacle contacts"}},
+      {BendingModel::kIsometric, {"isometric", "strain triangles", "self-collision", "obstacle contacts"}},
+      {BendingModel::kNone, {"strain triangles", "self-collision", "obstacle contacts"}},
+  };
+  for (const auto& [model, names] : expected) {
+    SolverOptions options;
+    options.bending.model = model;
+    ClothSolver solver(hangingGrid(8), options);
+    std::vector<std::string> actual;
+    std::size_t bending = 0;
+    for (const ConstraintStage* stage : solver.stages()) {
+      actual.emplace_back(stage->name());
+      if (actual.size() < names.size() - 2) bending += stage->constraintCount();
+      EXPECT_EQ(stage->phase() == StagePhase::kAfterIterations,
+                actual.back() == "self-collision" || actual.back() == "obstacle contacts");
+    }
+    EXPECT_EQ(actual, names) << bendingModelName(model);
+    EXPECT_EQ(bending, solver.bendingConstraintCount()) << bendingModelName(model);
+    EXPECT_EQ(solver.stages()[names.size() - 3]->constraintCount(), solver.constraintCount());
+  }
+}
+
 TEST(ClothSolver, SameInputsGiveBitIdenticalStates) {
   auto simulate = [] {
     const int n = 12;
@@ -372,6 +403,46 @@ TEST(ClothSolver, SameInputsGiveBitIdenticalStates) {
   const std::vector<Vec3> second = simulate();
   ASSERT_EQ(first.size(), second.size());
   EXPECT_EQ(std::memcmp(first.data(), second.data(), first.size() * sizeof(Vec3)), 0);
+}
+
+// The colours and per-vertex loops are split into chunks of a fixed size and the damping sums are added chunk
+// by chunk in order: 1, 2 and 3 threads give the same bits, with pins, a moving grasp (tight springs added
+// and removed, the spring colouring rebuilt), obstacles, damping and several iterations.
+TEST(ClothSolver, EveryThreadCountGivesBitIdenticalStates) {
+  for (const int iterations : {1, 2}) {
+    auto simulate = [iterations](int threads) {
+      const int n = 48;  // 2304 vertices: two vertex chunks, several batch chunks per colour
+      SolverOptions options;
+      options.threads = threads;
+      options.iterations = iterations;
+      options.strain_damping = iterations > 1 ? 0.01 : 0.0;
+      ClothSolver solver(hangingGrid(n), options);
+      EXPECT_EQ(solver.threadCount(), threads);
+      solver.pin(0);
+      const GroupId group = solver.addKinematicGroup({n - 1}, Isometry3::Identity());
+      solver.setObstacles(
+          {Obstacle::sphere(Vec3(0.5, 0.2, 1.2), 0.2), Obstacle::plane(Vec3(0, 0, 0.9), Vec3::UnitZ())});
+      for (int s = 0; s < 40; ++s) {
+        if (s == 13) solver.pin(n * (n - 1));
+        if (s == 26) solver.unpin(n * (n - 1));
+        solver.setGroupTarget(group, Isometry3(Eigen::Translation3d(0.0, 0.3 * s / 40.0, -0.2 * s / 40.0)));
+        solver.step(kStep);
+      }
+      EXPECT_FALSE(solver.metrics().recovered);
+      return std::make_pair(solver.positions(), solver.groupForce(group));
+    };
+    const auto one = simulate(1);
+    for (const int threads : {2, 3}) {
+      const auto other = simulate(threads);
+      ASSERT_EQ(one.first.size(), other.first.size());
+      EXPECT_EQ(std::memcmp(one.first.data(), other.first.data(), one.first.size() * sizeof(Vec3)), 0)
+          << threads << " threads, " << iterations << " iteration(s)";
+      EXPECT_EQ(std::memcmp(one.second.data(), other.second.data(), sizeof(Vec3)), 0);
+    }
+  }
+  SolverOptions options;
+  options.threads = -1;
+  EXPECT_EQ(options.validate(), "threads must be >= 0 (0 = all cores), got -1");
 }
 
 TEST(ClothSolver, SteppingAllocatesNothing) {

@@ -1,6 +1,8 @@
 # Native checks outside catkin (scripts/native_checks.sh runs them as part of scripts/test.sh):
 #  - the ROS-free core and its gtests built with AddressSanitizer and UndefinedBehaviorSanitizer, failing on the
 #    first report (-fno-sanitize-recover=all);
+#  - the core built with SBD_CLOTH_SIMD=0 (the portable kernels, no vector types or target clones) and the
+#    solver and kernel gtests against it;
 #  - libFuzzer targets (clang only) for the OBJ loader, the inline mesh parameters and the command checks, each
 #    replaying its committed corpus and then fuzzing for SBD_CLOTH_FUZZ_SECONDS.
 cmake_minimum_required(VERSION 3.10)
@@ -20,6 +22,7 @@ find_package(Eigen3 REQUIRED)
 find_package(tinyobjloader CONFIG REQUIRED)
 find_package(assimp REQUIRED)
 find_package(GTest REQUIRED)
+find_package(TBB CONFIG REQUIRED)
 enable_testing()
 
 set(CORE_SOURCES
@@ -32,6 +35,8 @@ set(CORE_SOURCES
   ${REPO}/src/core/obstacle_mesh_file.cpp
   ${REPO}/src/core/solver_options.cpp
   ${REPO}/src/core/bending.cpp
+  ${REPO}/src/core/parallel.cpp
+  ${REPO}/src/core/stages.cpp
   ${REPO}/src/core/cloth_solver.cpp
   ${REPO}/src/core/self_collision.cpp
 )
@@ -40,8 +45,10 @@ set(SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-
 # --- sanitized core and core gtests --------------------------------------------------------------------------
 add_library(core_sanitized STATIC ${CORE_SOURCES})
 target_include_directories(core_sanitized PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
-target_link_libraries(core_sanitized PRIVATE tinyobjloader::tinyobjloader assimp::assimp)
-target_compile_options(core_sanitized PUBLIC ${SANITIZERS} -Wno-psabi)
+target_link_libraries(core_sanitized PRIVATE tinyobjloader::tinyobjloader assimp::assimp TBB::tbb)
+target_include_directories(core_sanitized PRIVATE ${REPO}/src/core)
+target_compile_options(core_sanitized PUBLIC ${SANITIZERS})
+target_compile_definitions(core_sanitized PUBLIC SBD_CLOTH_SIMD=1)
 target_link_options(core_sanitized PUBLIC ${SANITIZERS})
 
 foreach(core_test test_mesh test_topology test_strain_triangle test_obstacles test_moving_obstacles test_metrics test_solver
@@ -49,6 +56,7 @@ foreach(core_test test_mesh test_topology test_strain_triangle test_obstacles te
   add_executable(${core_test}_sanitized ${REPO}/test/core/${core_test}.cpp)
   target_link_libraries(${core_test}_sanitized core_sanitized GTest::gtest_main)
   target_compile_definitions(${core_test}_sanitized PRIVATE SBD_CLOTH_TEST_DATA="${REPO}/test/data")
+  target_include_directories(${core_test}_sanitized PRIVATE ${REPO}/src/core)
   add_test(NAME ${core_test}_sanitized COMMAND ${core_test}_sanitized)
   set_tests_properties(${core_test}_sanitized PROPERTIES
     WORKING_DIRECTORY ${REPO}/test/data
@@ -57,13 +65,30 @@ foreach(core_test test_mesh test_topology test_strain_triangle test_obstacles te
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endforeach()
 
+# --- portable core (SBD_CLOTH_SIMD=0), optimised like a release build, no sanitizers --------------------------
+add_library(core_scalar STATIC ${CORE_SOURCES})
+target_include_directories(core_scalar PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
+target_link_libraries(core_scalar PRIVATE tinyobjloader::tinyobjloader TBB::tbb)
+target_compile_definitions(core_scalar PUBLIC SBD_CLOTH_SIMD=0)
+target_compile_options(core_scalar PRIVATE -O2 -Wall -Wextra -Wpedantic)
+foreach(core_test test_strain_triangle test_bending test_solver)
+  add_executable(${core_test}_scalar ${REPO}/test/core/${core_test}.cpp)
+  target_include_directories(${core_test}_scalar PRIVATE ${REPO}/src/core)
+  target_compile_options(${core_test}_scalar PRIVATE -O2)
+  target_link_libraries(${core_test}_scalar core_scalar GTest::gtest_main)
+  target_compile_definitions(${core_test}_scalar PRIVATE SBD_CLOTH_TEST_DATA="${REPO}/test/data")
+  add_test(NAME ${core_test}_scalar COMMAND ${core_test}_scalar)
+  set_tests_properties(${core_test}_scalar PROPERTIES WORKING_DIRECTORY ${REPO}/test/data)
+endforeach()
+
 # --- fuzz targets (clang's libFuzzer) -------------------------------------------------------------------------
 if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   set(FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_library(core_fuzz STATIC ${CORE_SOURCES})
   target_include_directories(core_fuzz PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
-  target_link_libraries(core_fuzz PRIVATE tinyobjloader::tinyobjloader assimp::assimp)
+  target_link_libraries(core_fuzz PRIVATE tinyobjloader::tinyobjloader assimp::assimp TBB::tbb)
   target_compile_options(core_fuzz PUBLIC ${FUZZ_FLAGS})
+  target_compile_definitions(core_fuzz PUBLIC SBD_CLOTH_SIMD=1)
 
   set(FUZZ_TARGETS fuzz_obj_loader fuzz_inline_mesh)
   if(SBD_CLOTH_MESSAGE_INCLUDE)

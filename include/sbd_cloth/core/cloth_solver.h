@@ -1,12 +1,14 @@
 // The cloth solver: XPBD on Strain-Based Dynamics triangle constraints with small steps, damping, pins,
 // kinematic groups (grasps), obstacle contact, per-step metrics and rollback on non-finite states.
 //
-// Units are SI throughout and positions are in the cloth frame. The solver is single-threaded and
-// deterministic: the same mesh, options and calls give bit-identical states in the same build.
+// Units are SI throughout and positions are in the cloth frame. The solver is deterministic: the same mesh,
+// options and calls give bit-identical states in the same build, whatever options.threads is. Internally it
+// is a SolverState and an ordered list of constraint stages (constraint_stage.h; docs/algorithm.md, "Solver
+// stages").
 #pragma once
 
 #include <sbd_cloth/core/bending.h>
-#include <sbd_cloth/core/green_strain_batch.h>
+#include <sbd_cloth/core/constraint_stage.h>
 #include <sbd_cloth/core/metrics.h>
 #include <sbd_cloth/core/obstacles.h>
 #include <sbd_cloth/core/self_collision.h>
@@ -19,6 +21,9 @@
 #include <vector>
 
 namespace sbd_cloth {
+
+class ObstacleContactStage;
+class SelfCollisionStage;
 
 /// Identifies a kinematic group while it exists.
 using GroupId = int;
@@ -88,24 +93,24 @@ class ClothSolver {
   /// Pose obstacle i reaches at the end of the next step, interpolated across the substeps like a kinematic
   /// group's; contact friction acts relative to its moving surface (ObstacleContacts).
   /// \throw std::invalid_argument on an unknown index or a non-finite pose.
-  void setObstacleTarget(std::size_t i, const Isometry3& pose) { contacts_.setTarget(i, pose); }
+  void setObstacleTarget(std::size_t i, const Isometry3& pose) { obstacleContacts().setTarget(i, pose); }
   /// Puts obstacle i at `pose` at once (ObstacleContacts::place()); disables or enables it.
-  void placeObstacle(std::size_t i, const Isometry3& pose) { contacts_.place(i, pose); }
-  void setObstacleEnabled(std::size_t i, bool enabled) { contacts_.setEnabled(i, enabled); }
-  bool obstacleEnabled(std::size_t i) const { return contacts_.enabled(i); }
+  void placeObstacle(std::size_t i, const Isometry3& pose) { obstacleContacts().place(i, pose); }
+  void setObstacleEnabled(std::size_t i, bool enabled) { obstacleContacts().setEnabled(i, enabled); }
+  bool obstacleEnabled(std::size_t i) const { return obstacleContacts().enabled(i); }
   /// The obstacles at their current poses.
-  const std::vector<Obstacle>& obstacles() const { return contacts_.obstacles(); }
+  const std::vector<Obstacle>& obstacles() const { return obstacleContacts().obstacles(); }
   /// Force the cloth exerted on obstacle i over the last step, N (contact and friction; opposite to what the
   /// obstacle does to the cloth). \throw std::invalid_argument on an unknown index.
-  Vec3 obstacleForce(std::size_t i) const { return contacts_.force(i); }
+  Vec3 obstacleForce(std::size_t i) const { return obstacleContacts().force(i); }
 
   // --- state -----------------------------------------------------------------------------------------------
   /// Replaces all positions (m) and sets every velocity to zero, e.g. to reset the cloth. Pinned vertices are
   /// held at their new positions; group members return to their group's pose at the next step.
   /// \throw std::invalid_argument on a wrong count or a non-finite coordinate (the state is then unchanged).
   void setPositions(const std::vector<Vec3>& positions);
-  const std::vector<Vec3>& positions() const { return positions_; }
-  const std::vector<Vec3>& velocities() const { return velocities_; }
+  const std::vector<Vec3>& positions() const { return state_.positions; }
+  const std::vector<Vec3>& velocities() const { return state_.velocities; }
   const std::vector<double>& masses() const { return masses_; }
   double totalMass() const { return total_mass_; }
   const StepMetrics& metrics() const { return metrics_; }
@@ -117,13 +122,17 @@ class ClothSolver {
   /// Bending constraints solved per iteration: springs, dihedral or isometric elements (0 for kNone).
   std::size_t bendingConstraintCount() const;
   /// The spring network of the crossover, adaptive and lod models; null for the others.
-  const SpringNetwork* springNetwork() const { return springs_.get(); }
+  const SpringNetwork* springNetwork() const;
+  /// The constraint stages in the order they run (constraint_stage.h).
+  std::vector<const ConstraintStage*> stages() const;
   /// Ring levels in use (adaptive and lod; zero otherwise).
   const BendingLevels& bendingLevels() const { return bending_levels_; }
+  /// Threads the solver runs on (options().threads resolved: 0 = all cores).
+  int threadCount() const { return parallel_->threads(); }
   /// Self-collision thickness in use, m: options().self_collision.thickness, or the automatic default.
   double selfCollisionThickness() const;
-  /// The self-collision stage; null while self-collision is disabled.
-  const SelfCollision* selfCollision() const { return self_collision_.get(); }
+  /// The self-collision detector; null while self-collision has never been enabled.
+  const SelfCollision* selfCollision() const;
   /// Simulated time since construction, s.
   double time() const { return time_; }
 
@@ -148,12 +157,10 @@ class ClothSolver {
   /// Substep `index` (0-based) of options().substeps, each h s long.
   void substep(double h, int index);
   void predictPositions(double h, double fraction);
-  void solveStrainTriangles(double h);
-  void buildBending(const ClothMesh& mesh);
-  void solveBending(double h);
+  /// The stage list of docs/algorithm.md: bending stages, strain triangles, self-collision, obstacle contacts.
+  void buildStages(const ClothMesh& mesh);
   /// v and its neighbours up to the pin ring.
   std::vector<VertexIndex> patch(VertexIndex v);
-  void buildSolveOrder();
   void updateVelocities(double h);
   void applyDeformationDamping(double h);
   void setHeld(VertexIndex v, int holder);
@@ -163,37 +170,38 @@ class ClothSolver {
   SolverOptions options_;
   std::unique_ptr<MeshTopology> topology_;
   std::vector<StrainTriangleRest> triangles_;
-  std::vector<int> solve_order_;           // triangle indices, colour by colour
-  std::vector<GreenStrainBatch> batches_;  // solve_order_ in groups of up to four vertex-disjoint triangles
 
-  std::vector<Vec3> positions_;
-  std::vector<Vec3> previous_positions_;  // at the start of the current substep
-  std::vector<Vec3> velocities_;
+  SolverState state_;
   std::vector<double> masses_;
-  std::vector<double> inverse_masses_;
-  std::vector<int> holder_;                // kFree, kPinned, kIsolated or a group slot
-  std::vector<Vec3> held_impulse_;         // sum of grad C * dlambda on held vertices over the current step
-  std::vector<Vec3> held_force_;           // reported force per held vertex, from the last step
-  std::vector<double> lambda_;             // 3 per triangle, reset every substep (normalised variants)
-  std::vector<BatchLambda> batch_lambda_;  // per batch, reset every substep (Green strain)
+  std::vector<int> holder_;       // kFree, kPinned, kIsolated or a group slot
+  std::vector<Vec3> held_force_;  // reported force per held vertex, from the last step
   std::vector<KinematicGroup> groups_;
-  ObstacleContacts contacts_;
+
+  std::unique_ptr<ParallelChunks> parallel_;  // the threads of options_.threads
+  /// Vertices per parallel chunk of the per-vertex loops: fixed, so results do not depend on the threads.
+  static constexpr std::size_t kVerticesPerChunk = 2048;
+  struct DampingSums {  // one chunk's share of applyDeformationDamping()'s sums
+    double mass = 0.0;
+    Vec3 center = Vec3::Zero(), momentum = Vec3::Zero(), angular_momentum = Vec3::Zero();
+    Mat3 inertia = Mat3::Zero();
+  };
+  std::vector<DampingSums> damping_sums_;
+
+  // The constraint stages in the order they run; the typed pointers below point into this list.
+  std::vector<std::unique_ptr<ConstraintStage>> stages_;
+  std::vector<const ConstraintStage*> bending_stages_;  // for bendingConstraintCount()
+  const SpringNetwork* springs_ = nullptr;              // the spring stage's network, if any
+  ObstacleContactStage* contacts_ = nullptr;            // always present
+  SelfCollisionStage* self_collision_ = nullptr;        // always present (idle while disabled)
+  ObstacleContacts& obstacleContacts();
+  const ObstacleContacts& obstacleContacts() const;
 
   BendingLevels bending_levels_;
-  std::unique_ptr<SpringNetwork> springs_;
-  std::vector<DihedralElement> dihedrals_;
-  std::vector<IsometricElement> isometrics_;
-  std::vector<double> bending_lambda_;  // per bending constraint (3 per isometric element), iterations > 1
   std::unique_ptr<KRingSearch> ring_search_;
   std::map<VertexIndex, std::vector<VertexIndex>> pin_patches_;  // pinned vertex -> the vertices it holds
 
   // Positions of the last finite state, restored (at rest) when a step produces a non-finite value.
   std::vector<Vec3> good_positions_;
-
-  std::unique_ptr<SelfCollision> self_collision_;  // built when first enabled
-  std::vector<Triangle> mesh_triangles_;          // rest data it is built from
-  std::vector<Vec3> rest_positions_;
-  int self_contacts_ = 0;                         // active contacts of the latest substep
 
   std::unique_ptr<MetricsCalculator> metrics_calculator_;
   StepMetrics metrics_;

@@ -1,0 +1,399 @@
+#include "stages.h"
+
+#include <sbd_cloth/core/bending_kernels.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <numeric>
+
+#include "green_strain_batch.h"
+#include "spring_batch.h"
+
+namespace sbd_cloth {
+namespace {
+
+/// With one iteration per substep every lambda starts at zero (a scratch value), else the stored one.
+struct LambdaSource {
+  bool accumulate;
+  double* stored;
+  double scratch[3];
+  double* at(std::size_t index, int count) {
+    if (accumulate) return stored + index;
+    std::fill(scratch, scratch + count, 0.0);
+    return scratch;
+  }
+};
+
+void resetLambda(std::vector<double>* lambda, std::size_t count, const SubstepContext& context) {
+  if (context.accumulate_lambda) lambda->assign(count, 0.0);
+}
+
+#if SBD_CLOTH_SIMD
+// The sweep over all batches, compiled twice: for AVX2 + FMA machines (x86-64-v3: four lanes in one register)
+// and for any x86-64 (two SSE2 registers per four lanes); the loader picks the best one the CPU supports.
+#define SBD_CLOTH_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define SBD_CLOTH_CLONES
+#endif
+
+/// Batches and vertices per parallel chunk: fixed, so that chunk bounds never depend on the thread count.
+constexpr std::size_t kBatchesPerChunk = 64;
+constexpr std::size_t kVerticesPerChunk = 2048;
+
+// `lambda` is null for one iteration per substep: lambda then starts at zero for every constraint.
+SBD_CLOTH_CLONES void solveGreenStrainBatches(const GreenStrainBatch* batches, std::size_t count,
+                                              const GreenStrainSubstep& substep, bool damped,
+                                              BatchLambda* lambda, double* positions, const double* previous,
+                                              const double* inverse_masses, double* held_impulse) {
+  for (std::size_t b = 0; b < count; ++b) {
+    BatchLambda zero_lambda = {};
+    BatchLambda& batch_lambda = lambda ? lambda[b] : zero_lambda;
+    if (damped) {
+      solveGreenStrainBatch<true>(batches[b], substep, positions, previous, inverse_masses, batch_lambda,
+                                  held_impulse);
+    } else {
+      solveGreenStrainBatch<false>(batches[b], substep, positions, previous, inverse_masses, batch_lambda,
+                                   held_impulse);
+    }
+  }
+}
+
+SBD_CLOTH_CLONES void solveSpringBatches(const SpringBatch* batches, std::size_t count,
+                                         const XpbdSubstep& step, bool damped, SpringBatchLambda* lambda,
+                                         double* positions, const double* previous,
+                                         const double* inverse_masses) {
+  for (std::size_t b = 0; b < count; ++b) {
+    SpringBatchLambda zero_lambda = {};
+    SpringBatchLambda& batch_lambda = lambda ? lambda[b] : zero_lambda;
+    if (damped) {
+      solveSpringBatch<true>(batches[b], step, positions, previous, inverse_masses, batch_lambda);
+    } else {
+      solveSpringBatch<false>(batches[b], step, positions, previous, inverse_masses, batch_lambda);
+    }
+  }
+}
+
+/// Greedy colouring of items with two or three vertices each: an item takes the lowest colour that no item
+/// before it at one of its vertices has. Returns the colour per item, or -1 where all kMaxColours are taken.
+template <typename VerticesOf>
+std::vector<int> greedyColours(std::size_t item_count, std::size_t vertex_count, VerticesOf vertices_of) {
+  constexpr int kWords = 4;  // 256 colours
+  std::vector<std::uint64_t> used(kWords * vertex_count, 0);
+  std::vector<int> colour(item_count, -1);
+  VertexIndex v[3];
+  for (std::size_t i = 0; i < item_count; ++i) {
+    const int k = vertices_of(i, v);
+    for (int word = 0; word < kWords; ++word) {
+      std::uint64_t taken = 0;
+      for (int j = 0; j < k; ++j) taken |= used[kWords * static_cast<std::size_t>(v[j]) + word];
+      if (taken == ~std::uint64_t{0}) continue;
+      const int bit = __builtin_ctzll(~taken);
+      colour[i] = 64 * word + bit;
+      for (int j = 0; j < k; ++j)
+        used[kWords * static_cast<std::size_t>(v[j]) + word] |= std::uint64_t{1} << bit;
+      break;
+    }
+  }
+  return colour;
+}
+
+}  // namespace
+
+// --- springs -----------------------------------------------------------------------------------------------
+
+SpringStage::SpringStage(std::unique_ptr<SpringNetwork> network, const char* name)
+    : network_(std::move(network)), name_(name) {}
+
+SpringStage::~SpringStage() = default;
+
+void SpringStage::heldChanged(VertexIndex v, bool held) {
+  network_->setHeld(v, held);
+  batches_valid_ = false;
+}
+
+void SpringStage::optionsChanged(const SolverOptions& options) {
+  network_->setCompliance(options.bending.spring_compliance);
+  batches_valid_ = false;
+}
+
+void SpringStage::buildBatches(const SolverState& state) {
+  const std::vector<DistanceSpring>& springs = network_->springs();
+  const double* w = state.inverse_masses.data();
+  std::vector<std::size_t> free_springs;
+  free_springs.reserve(springs.size());
+  held_springs_.clear();
+  for (std::size_t i = 0; i < springs.size(); ++i) {
+    (w[springs[i].a] > 0.0 && w[springs[i].b] > 0.0 ? free_springs : held_springs_).push_back(i);
+  }
+  const std::vector<int> colour =
+      greedyColours(free_springs.size(), state.vertexCount(), [&](std::size_t i, VertexIndex* v) {
+        v[0] = springs[free_springs[i]].a;
+        v[1] = springs[free_springs[i]].b;
+        return 2;
+      });
+  // Springs no colour was left for (a vertex in more than 256 free springs) join the one-at-a-time list.
+  std::vector<std::size_t> order(free_springs.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return static_cast<unsigned>(colour[a]) < static_cast<unsigned>(colour[b]);
+  });
+  // Exactly as many batches as needed, in fresh storage: no growth by doubling (at 250 x 250 that transient
+  // was tens of MB of peak memory).
+  std::vector<std::size_t> per_colour(257, 0);
+  for (const int c : colour) ++per_colour[c < 0 ? 256 : c];
+  std::size_t batch_count = 0;
+  for (int c = 0; c < 256; ++c) batch_count += (per_colour[c] + kernel::kLanes - 1) / kernel::kLanes;
+  std::vector<SpringBatch>().swap(batches_);
+  batches_.reserve(batch_count);
+  colour_begin_.clear();
+  int current = -1;
+  const DistanceSpring* members[kernel::kLanes];
+  int count = 0;
+  auto flush = [&] {
+    if (count > 0) batches_.push_back(makeSpringBatch(members, count));
+    count = 0;
+  };
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const int c = colour[order[k]];
+    if (c < 0) {
+      held_springs_.push_back(free_springs[order[k]]);
+      continue;
+    }
+    if (c != current) {
+      flush();
+      colour_begin_.push_back(batches_.size());
+      current = c;
+    }
+    members[count++] = &springs[free_springs[order[k]]];
+    if (count == kernel::kLanes) flush();
+  }
+  flush();
+  colour_begin_.push_back(batches_.size());
+  std::sort(held_springs_.begin(), held_springs_.end());
+  std::vector<SpringBatchLambda>().swap(lambda_);
+  lambda_.assign(batches_.size(), SpringBatchLambda{});
+  held_lambda_.assign(held_springs_.size(), 0.0);
+  batches_valid_ = true;
+}
+
+void SpringStage::beginSubstep(const SolverState& state, const SubstepContext& context) {
+  if (!batches_valid_) buildBatches(state);
+  if (!context.accumulate_lambda) return;
+  std::fill(lambda_.begin(), lambda_.end(), SpringBatchLambda{});
+  std::fill(held_lambda_.begin(), held_lambda_.end(), 0.0);
+}
+
+// Colour by colour in SIMD batches (spring_batch.h), then the springs with a held end one at a time
+// (bending_kernels.h): Mueller et al. 2007 section 3.3 in XPBD form.
+void SpringStage::solve(SolverState& state, const SubstepContext& context) {
+  const XpbdSubstep step{context.inverse_h2, context.damping_over_h};
+  const bool damped = context.damping_over_h > 0.0;
+  double* x = state.positions[0].data();
+  const double* previous = state.previous_positions[0].data();
+  const double* w = state.inverse_masses.data();
+  for (std::size_t c = 0; c + 1 < colour_begin_.size(); ++c) {
+    const std::size_t first = colour_begin_[c];
+    context.parallel->forChunks(
+        colour_begin_[c + 1] - first, kBatchesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
+          solveSpringBatches(batches_.data() + first + begin, end - begin, step, damped,
+                             context.accumulate_lambda ? lambda_.data() + first + begin : nullptr, x,
+                             previous, w);
+        });
+  }
+  LambdaSource lambda{context.accumulate_lambda, held_lambda_.data(), {}};
+  const std::vector<DistanceSpring>& springs = network_->springs();
+  for (std::size_t k = 0; k < held_springs_.size(); ++k) {
+    solveDistanceSpring(springs[held_springs_[k]], step, state.positions.data(),
+                        state.previous_positions.data(), w, lambda.at(k, 1), state.held_impulse.data());
+  }
+}
+
+// --- dihedral and isometric elements -----------------------------------------------------------------------
+
+void DihedralStage::beginSubstep(const SolverState&, const SubstepContext& context) {
+  resetLambda(&lambda_, elements_.size(), context);
+}
+
+void DihedralStage::solve(SolverState& state, const SubstepContext& context) {
+  const XpbdSubstep step{context.inverse_h2, context.damping_over_h};
+  LambdaSource lambda{context.accumulate_lambda, lambda_.data(), {}};
+  const double compliance = context.options->bending.bending_compliance;
+  for (std::size_t i = 0; i < elements_.size(); ++i) {
+    solveDihedral(elements_[i], compliance, step, state.positions.data(), state.previous_positions.data(),
+                  state.inverse_masses.data(), lambda.at(i, 1), state.held_impulse.data());
+  }
+}
+
+void IsometricStage::beginSubstep(const SolverState&, const SubstepContext& context) {
+  resetLambda(&lambda_, 3 * elements_.size(), context);
+}
+
+void IsometricStage::solve(SolverState& state, const SubstepContext& context) {
+  const XpbdSubstep step{context.inverse_h2, context.damping_over_h};
+  LambdaSource lambda{context.accumulate_lambda, lambda_.data(), {}};
+  const double compliance = context.options->bending.bending_compliance;
+  for (std::size_t i = 0; i < elements_.size(); ++i) {
+    solveIsometric(elements_[i], compliance, step, state.positions.data(), state.previous_positions.data(),
+                   state.inverse_masses.data(), lambda.at(3 * i, 3), state.held_impulse.data());
+  }
+}
+
+// --- strain triangles --------------------------------------------------------------------------------------
+
+StrainTriangleStage::StrainTriangleStage(const std::vector<StrainTriangleRest>& triangles,
+                                         std::size_t vertex_count)
+    : triangles_(triangles), lambda_(3 * triangles.size(), 0.0) {
+  buildSolveOrder(vertex_count);
+}
+
+StrainTriangleStage::~StrainTriangleStage() = default;
+
+// Greedy colouring: triangles of one colour share no vertex, so they can be solved in any order or at once.
+// The sweep goes colour by colour (a multi-colour Gauss-Seidel), four triangles of a colour per batch.
+void StrainTriangleStage::buildSolveOrder(std::size_t vertex_count) {
+  constexpr int kMaxColors = 64;
+  std::vector<std::uint64_t> used_colors(vertex_count, 0);
+  std::vector<int> color(triangles_.size());
+  for (std::size_t t = 0; t < triangles_.size(); ++t) {
+    const Triangle& tri = triangles_[t].vertices;
+    const std::uint64_t taken = used_colors[tri[0]] | used_colors[tri[1]] | used_colors[tri[2]];
+    // A vertex in more than 63 triangles would exhaust the colours; such a triangle goes to the last colour,
+    // whose batches are then filled with vertex-disjoint triangles only (checked below).
+    color[t] = taken == ~std::uint64_t{0} ? kMaxColors - 1 : __builtin_ctzll(~taken);
+    for (VertexIndex v : tri) used_colors[v] |= std::uint64_t{1} << color[t];
+  }
+  solve_order_.resize(triangles_.size());
+  std::iota(solve_order_.begin(), solve_order_.end(), 0);
+  std::stable_sort(solve_order_.begin(), solve_order_.end(),
+                   [&color](int a, int b) { return color[a] < color[b]; });
+
+  batches_.clear();
+  colour_begin_.clear();
+  for (std::size_t first = 0; first < solve_order_.size();) {
+    if (first == 0 || color[solve_order_[first]] != color[solve_order_[first - 1]])
+      colour_begin_.push_back(batches_.size());
+    const StrainTriangleRest* members[kernel::kLanes];
+    int count = 0;
+    std::size_t next = first;
+    while (next < solve_order_.size() && count < kernel::kLanes &&
+           color[solve_order_[next]] == color[solve_order_[first]]) {
+      const int t = solve_order_[next];
+      bool disjoint = true;
+      for (int m = 0; m < count; ++m) {
+        for (VertexIndex a : members[m]->vertices) {
+          for (VertexIndex b : triangles_[t].vertices) disjoint &= a != b;
+        }
+      }
+      if (!disjoint) break;
+      members[count++] = &triangles_[t];
+      ++next;
+    }
+    batches_.push_back(makeGreenStrainBatch(members, count));
+    first = next;
+  }
+  colour_begin_.push_back(batches_.size());
+  batch_lambda_.assign(batches_.size(), BatchLambda{});
+}
+
+void StrainTriangleStage::beginSubstep(const SolverState&, const SubstepContext& context) {
+  if (!context.accumulate_lambda) return;
+  std::fill(lambda_.begin(), lambda_.end(), 0.0);
+  std::fill(batch_lambda_.begin(), batch_lambda_.end(), BatchLambda{});
+}
+
+// XPBD (Macklin, Mueller, Chentanez 2016) on the SBD constraints: alpha is the option's compliance divided by
+// the triangle's rest area (the constraint energy is A/2 C^2 / alpha), so stiffness does not depend on the
+// resolution; alpha~ = alpha / h^2 and gamma = alpha beta / h (Rayleigh damping, eq. 26).
+void StrainTriangleStage::solve(SolverState& state, const SubstepContext& context) {
+  const SolverOptions& options = *context.options;
+  const double inverse_h2 = context.inverse_h2;
+  const double damping_per_compliance = context.damping_over_h;
+  if (!options.normalize_stretch && !options.normalize_shear) {
+    const GreenStrainSubstep substep{options.stretch_compliance * inverse_h2,
+                                     options.shear_compliance * inverse_h2,
+                                     options.stretch_compliance * damping_per_compliance,
+                                     options.shear_compliance * damping_per_compliance};
+    // Colour by colour; the batches of a colour share no vertex (held ones included), so they run in
+    // parallel chunks and write disjoint positions and held impulses.
+    const bool damped = options.strain_damping > 0.0;
+    for (std::size_t c = 0; c + 1 < colour_begin_.size(); ++c) {
+      const std::size_t first = colour_begin_[c];
+      context.parallel->forChunks(
+          colour_begin_[c + 1] - first, kBatchesPerChunk,
+          [&](std::size_t, std::size_t begin, std::size_t end) {
+            solveGreenStrainBatches(
+                batches_.data() + first + begin, end - begin, substep, damped,
+                context.accumulate_lambda ? batch_lambda_.data() + first + begin : nullptr,
+                state.positions[0].data(), state.previous_positions[0].data(), state.inverse_masses.data(),
+                state.held_impulse[0].data());
+          });
+    }
+    return;
+  }
+  // Normalised variants: the reference kernel, one triangle at a time, in the same colour order.
+  const double compliance[3] = {options.stretch_compliance, options.stretch_compliance,
+                                options.shear_compliance};
+  const bool normalized[3] = {options.normalize_stretch, options.normalize_stretch, options.normalize_shear};
+  for (const int t : solve_order_) {
+    const StrainTriangleRest& tri = triangles_[t];
+    const VertexIndex i0 = tri.vertices[0], i1 = tri.vertices[1], i2 = tri.vertices[2];
+    Vec3* x[3] = {&state.positions[i0], &state.positions[i1], &state.positions[i2]};
+    const Vec3* previous[3] = {&state.previous_positions[i0], &state.previous_positions[i1],
+                               &state.previous_positions[i2]};
+    const double w[3] = {state.inverse_masses[i0], state.inverse_masses[i1], state.inverse_masses[i2]};
+    XpbdCoefficients xpbd;
+    for (int c = 0; c < 3; ++c) {
+      const double alpha = compliance[c] * tri.inverse_rest_area;
+      xpbd.alpha_tilde[c] = alpha * inverse_h2;
+      xpbd.gamma[c] = alpha * damping_per_compliance;
+    }
+    Vec3 impulse[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+    double zero_lambda[3] = {0.0, 0.0, 0.0};  // one iteration: lambda starts at zero, lambda_ is not reset
+    double* lambda = context.accumulate_lambda ? &lambda_[3 * t] : zero_lambda;
+    solveStrainTriangle(x, previous, w, tri.inverse_q, normalized, xpbd, lambda, impulse);
+    for (int k = 0; k < 3; ++k) {
+      if (w[k] == 0.0) state.held_impulse[tri.vertices[k]] += impulse[k];
+    }
+  }
+}
+
+// --- obstacle contacts -------------------------------------------------------------------------------------
+
+SelfCollisionStage::SelfCollisionStage(std::vector<Triangle> triangles, const MeshTopology& topology,
+                                       std::vector<Vec3> rest_positions)
+    : triangles_(std::move(triangles)), topology_(topology), rest_positions_(std::move(rest_positions)) {}
+
+std::size_t SelfCollisionStage::constraintCount() const {
+  return detector_ ? detector_->vertexTriangleCandidates() + detector_->edgeEdgeCandidates() : 0;
+}
+
+void SelfCollisionStage::enable(double thickness) {
+  if (!detector_) detector_ = std::make_unique<SelfCollision>(triangles_, topology_, rest_positions_, thickness);
+}
+
+void SelfCollisionStage::beginStep(const SolverState& state, const SolverOptions& options, double dt,
+                                   double thickness) {
+  contacts_ = 0;
+  if (!options.self_collision.enabled || !detector_) return;
+  detector_->beginStep(state.positions, state.velocities, state.inverse_masses, options.gravity, dt, thickness);
+}
+
+void SelfCollisionStage::solve(SolverState& state, const SubstepContext& context) {
+  if (!context.options->self_collision.enabled || !detector_) return;
+  contacts_ = detector_->solve(&state.positions, state.previous_positions, state.inverse_masses,
+                               context.options->self_collision.friction, context.h, context.substep,
+                               context.options->substeps);
+}
+
+void ObstacleContactStage::beginSubstep(const SolverState& /*state*/, const SubstepContext& context) {
+  if (!contacts_.empty()) contacts_.beginSubstep(context.fraction);
+}
+
+void ObstacleContactStage::solve(SolverState& state, const SubstepContext& context) {
+  if (contacts_.empty()) return;
+  // One thread: a vertex touching several obstacles is resolved against all of them together.
+  contacts_.resolve(context.options->collision_thickness, masses_, state.inverse_masses,
+                    state.previous_positions, &state.positions);
+}
+
+}  // namespace sbd_cloth

@@ -1,0 +1,157 @@
+// The constraint stages of the solver (constraint_stage.h): private to src/core, built by ClothSolver in the
+// order of docs/algorithm.md ("Solver stages").
+#pragma once
+
+#include <sbd_cloth/core/bending.h>
+#include <sbd_cloth/core/constraint_stage.h>
+#include <sbd_cloth/core/obstacles.h>
+#include <sbd_cloth/core/self_collision.h>
+#include <sbd_cloth/core/strain_triangle.h>
+
+#include <memory>
+#include <vector>
+
+namespace sbd_cloth {
+
+// Defined in green_strain_batch.h, which only stages.cpp includes (its SIMD types stay in one file).
+struct GreenStrainBatch;
+struct BatchLambda;
+struct SpringBatch;
+struct SpringBatchLambda;
+
+/// Distance springs of a SpringNetwork (crossover, adaptive or lod k-ring springs), XPBD. Owns the network,
+/// whose tight springs follow the held vertices (heldChanged()). The springs between two free vertices are
+/// coloured (no two springs of a colour share a vertex) and solved colour by colour in SIMD batches of four,
+/// the batches of a colour in parallel; the springs with a held end follow, one at a time in the network's
+/// order, because they all add to the held vertices' impulses. The colouring is rebuilt at the next substep
+/// after an attachment or the compliance changes.
+class SpringStage : public ConstraintStage {
+ public:
+  SpringStage(std::unique_ptr<SpringNetwork> network, const char* name);
+  ~SpringStage() override;
+  const char* name() const override { return name_; }
+  std::size_t constraintCount() const override { return network_->springs().size(); }
+  void beginSubstep(const SolverState& state, const SubstepContext& context) override;
+  void solve(SolverState& state, const SubstepContext& context) override;
+  void heldChanged(VertexIndex v, bool held) override;
+  void optionsChanged(const SolverOptions& options) override;
+  const SpringNetwork& network() const { return *network_; }
+  /// Colours of the batched springs (after the first substep).
+  std::size_t colourCount() const { return colour_begin_.empty() ? 0 : colour_begin_.size() - 1; }
+
+ private:
+  void buildBatches(const SolverState& state);
+
+  std::unique_ptr<SpringNetwork> network_;
+  const char* name_;
+  bool batches_valid_ = false;
+  std::vector<SpringBatch> batches_;       // colour by colour
+  std::vector<std::size_t> colour_begin_;  // batches of colour c: [colour_begin_[c], colour_begin_[c + 1])
+  std::vector<SpringBatchLambda> lambda_;  // per batch, accumulated over a substep's iterations
+  std::vector<std::size_t> held_springs_;  // indices into network_->springs(), in network order
+  std::vector<double> held_lambda_;        // per held spring
+};
+
+/// Dihedral-angle elements (Mueller et al. 2007) with compliance options.bending.bending_compliance.
+class DihedralStage : public ConstraintStage {
+ public:
+  explicit DihedralStage(std::vector<DihedralElement> elements) : elements_(std::move(elements)) {}
+  const char* name() const override { return "dihedral"; }
+  std::size_t constraintCount() const override { return elements_.size(); }
+  void beginSubstep(const SolverState& state, const SubstepContext& context) override;
+  void solve(SolverState& state, const SubstepContext& context) override;
+
+ private:
+  std::vector<DihedralElement> elements_;
+  std::vector<double> lambda_;  // one per element
+};
+
+/// Isometric bending elements (Bergou et al. 2006) with compliance options.bending.bending_compliance.
+class IsometricStage : public ConstraintStage {
+ public:
+  explicit IsometricStage(std::vector<IsometricElement> elements) : elements_(std::move(elements)) {}
+  const char* name() const override { return "isometric"; }
+  std::size_t constraintCount() const override { return elements_.size(); }
+  void beginSubstep(const SolverState& state, const SubstepContext& context) override;
+  void solve(SolverState& state, const SubstepContext& context) override;
+
+ private:
+  std::vector<IsometricElement> elements_;
+  std::vector<double> lambda_;  // three per element (the vector constraint's components)
+};
+
+/// The SBD strain triangles (Green strain, or the normalised variants of the options), colour by colour.
+class StrainTriangleStage : public ConstraintStage {
+ public:
+  /// `triangles` must outlive the stage (the solver's rest data).
+  StrainTriangleStage(const std::vector<StrainTriangleRest>& triangles, std::size_t vertex_count);
+  ~StrainTriangleStage() override;
+  const char* name() const override { return "strain triangles"; }
+  std::size_t constraintCount() const override { return 3 * triangles_.size(); }
+  void beginSubstep(const SolverState& state, const SubstepContext& context) override;
+  void solve(SolverState& state, const SubstepContext& context) override;
+
+ private:
+  void buildSolveOrder(std::size_t vertex_count);
+
+  const std::vector<StrainTriangleRest>& triangles_;
+  std::vector<int> solve_order_;           // triangle indices, colour by colour
+  std::vector<GreenStrainBatch> batches_;  // solve_order_ in groups of up to four vertex-disjoint triangles
+  std::vector<std::size_t> colour_begin_;  // batches of colour c: [colour_begin_[c], colour_begin_[c + 1])
+  std::vector<double> lambda_;             // 3 per triangle (normalised variants)
+  std::vector<BatchLambda> batch_lambda_;  // per batch (Green strain)
+};
+
+/// Self-collision of the cloth (SelfCollision, self_collision.h: vertex-triangle and edge-edge proximity with
+/// friction between layers), once per substep after the iterations and before the obstacle contacts, so that
+/// a table has the last word on the layer lying on it. The detector is built when self-collision is first
+/// enabled (enable()); while options.self_collision.enabled is false the stage does nothing.
+class SelfCollisionStage : public ConstraintStage {
+ public:
+  /// The rest shape the detector's rest-distance filter is built from; `topology` must outlive the stage.
+  SelfCollisionStage(std::vector<Triangle> triangles, const MeshTopology& topology,
+                     std::vector<Vec3> rest_positions);
+  const char* name() const override { return "self-collision"; }
+  StagePhase phase() const override { return StagePhase::kAfterIterations; }
+  std::size_t constraintCount() const override;
+  void solve(SolverState& state, const SubstepContext& context) override;
+
+  /// Builds the detector for `thickness` (m) unless it exists.
+  void enable(double thickness);
+  /// Once per step of dt s, before its substeps: the broad phase (SelfCollision::beginStep()); resets the
+  /// contact count. Does nothing while the options disable self-collision.
+  void beginStep(const SolverState& state, const SolverOptions& options, double dt, double thickness);
+  /// Active contacts of the latest substep.
+  int contacts() const { return contacts_; }
+  /// Null until enable().
+  const SelfCollision* detector() const { return detector_.get(); }
+
+ private:
+  std::vector<Triangle> triangles_;
+  const MeshTopology& topology_;
+  std::vector<Vec3> rest_positions_;
+  std::unique_ptr<SelfCollision> detector_;
+  int contacts_ = 0;
+};
+
+/// Obstacle contact (ObstacleContacts, obstacles.h: obstacles moving along pose targets, positional friction
+/// relative to their surfaces, multi-contact pinching), once per substep after the iterations.
+class ObstacleContactStage : public ConstraintStage {
+ public:
+  /// `masses` (kg per vertex) must outlive the stage: the contact forces are m dx / h^2.
+  explicit ObstacleContactStage(const std::vector<double>& masses) : masses_(masses) {}
+  const char* name() const override { return "obstacle contacts"; }
+  StagePhase phase() const override { return StagePhase::kAfterIterations; }
+  std::size_t constraintCount() const override { return contacts_.obstacles().size(); }
+  /// Moves the obstacles to their poses at the end of this substep.
+  void beginSubstep(const SolverState& state, const SubstepContext& context) override;
+  void solve(SolverState& state, const SubstepContext& context) override;
+  ObstacleContacts& contacts() { return contacts_; }
+  const ObstacleContacts& contacts() const { return contacts_; }
+
+ private:
+  const std::vector<double>& masses_;
+  ObstacleContacts contacts_;
+};
+
+}  // namespace sbd_cloth
