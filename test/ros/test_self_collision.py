@@ -215,15 +215,18 @@ class FoldDisabledTest(SelfCollisionTest):
         x = positions_of(end)
         gaps = self.layer_gaps(x, tris, n)
         pairs = intersecting_pairs(x, tris)
-        self.report('thickness %.4f m; %d moved vertices over the lower half, min gap %.4f m, %d below; '
+        self.report('thickness %.4f m; %d moved vertices over the lower half, min gap %s m, %d below; '
                     '%d intersecting pairs; max self_contacts %d'
-                    % (t, len(gaps), gaps.min(), int((gaps < 0).sum()), len(pairs),
-                       max(s.self_contacts for s in states)))
+                    % (t, len(gaps), '%.4f' % gaps.min() if len(gaps) else '-', int((gaps < 0).sum()),
+                       len(pairs), max(s.self_contacts for s in states)))
         # What the fold test requires fails here: the moved half sinks into the lower half, down to the table
-        # beside it (where both lie in one plane, their overlap is not a crossing of edges, so the pair count
-        # may stay small).
-        self.assertLess(gaps.min(), 0.5 * t)
-        self.assertGreater(int((gaps < 0).sum()), 0)
+        # beside it. It shows as moved vertices below the lower layer, as crossing triangles, or both (where
+        # both halves lie in one plane their overlap is not a crossing of edges; where the lower half is
+        # crumpled by the sinking half, no flat lower triangle may remain to measure a gap over).
+        below = int((gaps < 0).sum())
+        self.assertGreater(below + len(pairs), 0, 'no sign of the pass-through without self-collision')
+        fold_holds = (len(gaps) > n * n // 10 and below == 0 and gaps.min() >= 0.5 * t and len(pairs) == 0)
+        self.assertFalse(fold_holds, 'the fold test would pass without self-collision')
         self.assertEqual(max(s.self_contacts for s in states), 0)
 
 
