@@ -494,7 +494,7 @@ TEST_F(GraspTest, GraspFollowsTheFrameCarriesTheWeightAndReleaseLetsGo) {
   const sbd_cloth::Command::Response released = call(release);
   ASSERT_TRUE(released.success) << released.message;
   EXPECT_EQ(released.vertices, held);
-  const ClothState at_release = nextState();
+  const ClothState at_release = stateFrom(ros::Time::now());
   EXPECT_TRUE(at_release.grasp_ids.empty());
   EXPECT_TRUE(waitFor(
       [&] { return states_.back().positions[held[0]].z < at_release.positions[held[0]].z - 0.05; }, 2.0))
