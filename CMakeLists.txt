@@ -31,7 +31,9 @@ find_package(assimp REQUIRED)
 find_package(urdf REQUIRED)
 # External headers for every target here; users of the exported libraries get them through catkin_package().
 include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${catkin_INCLUDE_DIRS} ${urdf_INCLUDE_DIRS})
-# oneTBB (Debian libtbb-dev): the solver's threads (SolverOptions::threads), a task_arena per solver.
+# oneTBB (Debian libtbb-dev): the solver's threads (SolverOptions::threads), a task_arena per solver. Found through
+# oneTBB's own TBBConfig.cmake, not ROS's cmake_modules (whose old FindTBB catkin_lint expects here).
+#catkin_lint: ignore_once missing_cmake_modules
 find_package(TBB CONFIG REQUIRED)
 # Bullet only for sbd_cloth_bench's side-by-side run (single precision, as Debian's default config gives it).
 # Optional: without libbullet-dev the bench still builds and says that its peer is unavailable.

@@ -17,7 +17,7 @@ packages=(
   rospack-tools rosbash tf2-tools python3-rospy python3-rostopic python3-rosservice python3-rosparam python3-rosnode
   python3-std-msgs python3-geometry-msgs python3-std-srvs python3-visualization-msgs python3-sensor-msgs
   python3-tf2-msgs python3-tf2-ros python3-rosgraph python3-roslib
-  python3-numpy python3-matplotlib python3-pil
+  python3-numpy python3-matplotlib python3-pil python3-yaml
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   libtinyobjloader-dev libbullet-dev libtbb-dev
   libassimp-dev liburdf-dev ros-robot-state-publisher python3-rosgraph-msgs

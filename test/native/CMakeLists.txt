@@ -68,7 +68,7 @@ endforeach()
 # --- portable core (SBD_CLOTH_SIMD=0), optimised like a release build, no sanitizers --------------------------
 add_library(core_scalar STATIC ${CORE_SOURCES})
 target_include_directories(core_scalar PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
-target_link_libraries(core_scalar PRIVATE tinyobjloader::tinyobjloader TBB::tbb)
+target_link_libraries(core_scalar PRIVATE tinyobjloader::tinyobjloader assimp::assimp TBB::tbb)
 target_compile_definitions(core_scalar PUBLIC SBD_CLOTH_SIMD=0)
 target_compile_options(core_scalar PRIVATE -O2 -Wall -Wextra -Wpedantic)
 foreach(core_test test_strain_triangle test_bending test_solver)

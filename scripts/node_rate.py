@@ -1,0 +1,117 @@
+#!/usr/bin/env python3
+"""The node's real-time factor on an N x N curtain, with rviz-like marker and state subscribers.
+
+    scripts/node_rate.py [--n 100] [--rate 60] [--publish-rate 30] [--threads 1] [--seconds 30] [--warmup 10]
+                         [--no-markers] [--self-collision on|off]
+
+Starts its own roscore on a free port, loads config/default.yaml into the node's namespace with the curtain
+resized to N x N (pinned at its two top corners), runs sbd_cloth_node, subscribes to ~state and (unless
+--no-markers) ~markers as rviz would, and after the warm-up prints the medians of the node's own
+`real_time_factor` and `achieved_rate` and the marker rate received. Needs the workspace built and sourced
+(scripts/env.sh, sbd_cloth_source_devel). A measurement tool, not a test: its numbers depend on the machine.
+"""
+import argparse
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import time
+
+import rospy
+import yaml
+from sbd_cloth.msg import ClothState
+from visualization_msgs.msg import MarkerArray
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(('', 0))
+        return s.getsockname()[1]
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--n', type=int, default=100)
+    parser.add_argument('--rate', type=float, default=60.0)
+    parser.add_argument('--publish-rate', type=float, default=30.0)
+    parser.add_argument('--threads', type=int, default=1)
+    parser.add_argument('--seconds', type=float, default=30.0)
+    parser.add_argument('--warmup', type=float, default=10.0)
+    parser.add_argument('--no-markers', action='store_true')
+    parser.add_argument('--self-collision', choices=['on', 'off'], default=None,
+                        help='override self_collision/enabled (default: the config\'s)')
+    args = parser.parse_args()
+    if args.n < 2 or args.threads < 0 or args.seconds <= 0 or args.warmup < 0:
+        parser.error('--n >= 2, --threads >= 0, --seconds > 0 and --warmup >= 0')
+
+    with open(os.path.join(REPO, 'config', 'default.yaml')) as f:
+        config = yaml.safe_load(f)
+    config['rate'] = args.rate
+    config['publish_rate'] = args.publish_rate
+    config['mesh']['resolution'] = [args.n, args.n]
+    config['pins'] = [0, args.n - 1]
+    config['solver']['threads'] = args.threads
+    if args.self_collision is not None:
+        config['self_collision']['enabled'] = args.self_collision == 'on'
+
+    env = dict(os.environ, ROS_MASTER_URI='http://localhost:%d' % free_port())
+    processes = []
+    try:
+        port = int(env['ROS_MASTER_URI'].rsplit(':', 1)[1])
+        processes.append(subprocess.Popen(['roscore', '-p', str(port)], env=env, stdout=subprocess.DEVNULL,
+                                          stderr=subprocess.DEVNULL))
+        os.environ.update(env)
+        deadline = time.monotonic() + 30.0
+        while subprocess.call(['rosparam', 'list'], env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL) != 0:
+            if time.monotonic() > deadline:
+                sys.exit('node_rate.py: roscore did not start within 30 s')
+            time.sleep(0.5)
+        loader = subprocess.run(['rosparam', 'load', '-', '/sbd_cloth'], env=env, input=yaml.safe_dump(config),
+                                text=True)
+        if loader.returncode != 0:
+            sys.exit('node_rate.py: rosparam load failed')
+        processes.append(subprocess.Popen(['rosrun', 'sbd_cloth', 'sbd_cloth_node', '__name:=sbd_cloth'],
+                                          env=env, stdout=subprocess.DEVNULL))
+
+        rospy.init_node('node_rate', anonymous=True, disable_signals=True)
+        states, marker_times = [], []
+        start = [None]
+
+        def on_state(msg):
+            if start[0] is not None and time.monotonic() >= start[0]:
+                states.append((msg.real_time_factor, msg.achieved_rate))
+
+        def on_markers(_msg):
+            if start[0] is not None and time.monotonic() >= start[0]:
+                marker_times.append(time.monotonic())
+
+        rospy.Subscriber('/sbd_cloth/state', ClothState, on_state, queue_size=10)
+        if not args.no_markers:
+            rospy.Subscriber('/sbd_cloth/markers', MarkerArray, on_markers, queue_size=1, buff_size=2 ** 26)
+        rospy.wait_for_message('/sbd_cloth/state', ClothState, timeout=120.0)
+        start[0] = time.monotonic() + args.warmup
+        time.sleep(args.warmup + args.seconds)
+        if not states:
+            sys.exit('node_rate.py: no ~state after the warm-up')
+        rtf = statistics.median(s[0] for s in states)
+        rate = statistics.median(s[1] for s in states)
+        markers = len(marker_times) / args.seconds
+        print('node_rate: n %d, rate %.0f Hz, threads %d, markers %s: real-time factor %.3f (median of %d '
+              'states), achieved rate %.2f Hz, markers received %.1f Hz'
+              % (args.n, args.rate, args.threads, 'off' if args.no_markers else '%.0f Hz' % args.publish_rate,
+                 rtf, len(states), rate, markers))
+    finally:
+        for p in reversed(processes):
+            p.terminate()
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+if __name__ == '__main__':
+    main()
