@@ -21,7 +21,6 @@ import time
 import rospy
 import yaml
 from sbd_cloth.msg import ClothState
-from visualization_msgs.msg import MarkerArray
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -30,6 +29,15 @@ def free_port():
     with socket.socket() as s:
         s.bind(('', 0))
         return s.getsockname()[1]
+
+
+def node_executable():
+    """sbd_cloth_node of the first workspace on CMAKE_PREFIX_PATH (the sourced devel or install space)."""
+    for prefix in os.environ.get('CMAKE_PREFIX_PATH', '').split(':'):
+        path = os.path.join(prefix, 'lib', 'sbd_cloth', 'sbd_cloth_node')
+        if prefix and os.access(path, os.X_OK):
+            return path
+    sys.exit('node_rate.py: no sbd_cloth_node on CMAKE_PREFIX_PATH: source the workspace first')
 
 
 def main():
@@ -74,8 +82,8 @@ def main():
                                 text=True)
         if loader.returncode != 0:
             sys.exit('node_rate.py: rosparam load failed')
-        processes.append(subprocess.Popen(['rosrun', 'sbd_cloth', 'sbd_cloth_node', '__name:=sbd_cloth'],
-                                          env=env, stdout=subprocess.DEVNULL))
+        processes.append(subprocess.Popen([node_executable(), '__name:=sbd_cloth'],
+                                          env=env, stdout=subprocess.DEVNULL if not os.environ.get('NODE_RATE_VERBOSE') else None))
 
         rospy.init_node('node_rate', anonymous=True, disable_signals=True)
         states, marker_times = [], []
@@ -91,7 +99,9 @@ def main():
 
         rospy.Subscriber('/sbd_cloth/state', ClothState, on_state, queue_size=10)
         if not args.no_markers:
-            rospy.Subscriber('/sbd_cloth/markers', MarkerArray, on_markers, queue_size=1, buff_size=2 ** 26)
+            # Raw bytes: the node serialises and sends every marker message as it would to rviz, but Python's
+            # deserialisation of ~60,000 points (far slower than rviz's C++) does not take the CPU from the node.
+            rospy.Subscriber('/sbd_cloth/markers', rospy.AnyMsg, on_markers, queue_size=1, buff_size=2 ** 26)
         rospy.wait_for_message('/sbd_cloth/state', ClothState, timeout=120.0)
         start[0] = time.monotonic() + args.warmup
         time.sleep(args.warmup + args.seconds)

@@ -31,7 +31,7 @@ void resetLambda(std::vector<double>* lambda, std::size_t count, const SubstepCo
 #if SBD_CLOTH_SIMD
 // The sweep over all batches, compiled twice: for AVX2 + FMA machines (x86-64-v3: four lanes in one register)
 // and for any x86-64 (two SSE2 registers per four lanes); the loader picks the best one the CPU supports.
-#define SBD_CLOTH_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#define SBD_CLOTH_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define SBD_CLOTH_CLONES
 #endif

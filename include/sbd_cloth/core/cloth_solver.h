@@ -163,6 +163,7 @@ class ClothSolver {
   std::vector<VertexIndex> patch(VertexIndex v);
   void updateVelocities(double h);
   void applyDeformationDamping(double h);
+  void clampSpeed(Vec3* velocity) const;
   void setHeld(VertexIndex v, int holder);
   void release(VertexIndex v);
   bool stateIsFinite() const;
@@ -180,10 +181,10 @@ class ClothSolver {
   std::unique_ptr<ParallelChunks> parallel_;  // the threads of options_.threads
   /// Vertices per parallel chunk of the per-vertex loops: fixed, so results do not depend on the threads.
   static constexpr std::size_t kVerticesPerChunk = 2048;
-  struct DampingSums {  // one chunk's share of applyDeformationDamping()'s sums
+  struct DampingSums {  // one chunk's share of the free vertices' sums about the origin (updateVelocities())
     double mass = 0.0;
-    Vec3 center = Vec3::Zero(), momentum = Vec3::Zero(), angular_momentum = Vec3::Zero();
-    Mat3 inertia = Mat3::Zero();
+    Vec3 first_moment = Vec3::Zero(), momentum = Vec3::Zero(), angular_momentum = Vec3::Zero();
+    Mat3 second_moment = Mat3::Zero();  // sum m x x^T
   };
   std::vector<DampingSums> damping_sums_;
 
