@@ -267,13 +267,6 @@ void ClothSolver::updateVelocities(double h) {
   if (damp) applyDeformationDamping(h);
 }
 
-// Last in a vertex's velocity update, so that nothing after it speeds the vertex up again.
-void ClothSolver::clampSpeed(Vec3* velocity) const {
-  const double speed_squared = velocity->squaredNorm();
-  if (speed_squared > options_.max_speed * options_.max_speed)
-    *velocity *= options_.max_speed / std::sqrt(speed_squared);
-}
-
 // Mueller et al. 2007, "Position Based Dynamics", section 3.5: velocities move towards the best-fit rigid
 // motion (centre-of-mass velocity plus angular velocity omega = I^-1 L) of the free vertices, which damps
 // deformation without slowing down the cloth as a whole. The fraction 1 - exp(-rate h) makes the damping per

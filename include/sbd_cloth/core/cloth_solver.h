@@ -16,6 +16,7 @@
 #include <sbd_cloth/core/strain_triangle.h>
 #include <sbd_cloth/core/topology.h>
 
+#include <cmath>
 #include <map>
 #include <memory>
 #include <vector>
@@ -163,7 +164,12 @@ class ClothSolver {
   std::vector<VertexIndex> patch(VertexIndex v);
   void updateVelocities(double h);
   void applyDeformationDamping(double h);
-  void clampSpeed(Vec3* velocity) const;
+  /// Last in a vertex's velocity update, so that nothing after it speeds the vertex up again.
+  void clampSpeed(Vec3* velocity) const {
+    const double speed_squared = velocity->squaredNorm();
+    if (speed_squared > options_.max_speed * options_.max_speed)
+      *velocity *= options_.max_speed / std::sqrt(speed_squared);
+  }
   void setHeld(VertexIndex v, int holder);
   void release(VertexIndex v);
   bool stateIsFinite() const;
