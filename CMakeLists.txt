@@ -66,6 +66,9 @@ add_library(sbd_cloth_core
   src/core/bending.cpp
   src/core/parallel.cpp
   src/core/stages.cpp
+  src/core/bending_rigidity.cpp
+  src/core/elastica.cpp
+  src/core/material_presets.cpp
   src/core/cloth_solver.cpp
   src/core/self_collision.cpp
 )
@@ -93,7 +96,7 @@ else()
 endif()
 
 # The paper's figures as numbers (docs/results.md): ROS-free, like the bench.
-add_executable(sbd_cloth_experiment bench/sbd_cloth_experiment.cpp)
+add_executable(sbd_cloth_experiment bench/sbd_cloth_experiment.cpp bench/fabric_experiments.cpp)
 target_link_libraries(sbd_cloth_experiment sbd_cloth_core)
 target_compile_options(sbd_cloth_experiment PRIVATE ${SBD_CLOTH_WARNINGS})
 # Its non-grid meshes live in the package's share directory, next to the executable in the devel and install
@@ -151,7 +154,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_topology test/core/test_topology.cpp)
   target_link_libraries(test_topology sbd_cloth_core ${GTEST_MAIN_LIBRARIES})
   foreach(core_test test_strain_triangle test_obstacles test_moving_obstacles test_metrics test_solver test_bending
-                    test_extremes test_self_collision)
+                    test_extremes test_self_collision test_bending_rigidity)
     catkin_add_gtest(${core_test} test/core/${core_test}.cpp)
     target_link_libraries(${core_test} sbd_cloth_core ${GTEST_MAIN_LIBRARIES})
     target_compile_options(${core_test} PRIVATE ${SBD_CLOTH_WARNINGS})

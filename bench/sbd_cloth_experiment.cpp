@@ -4,16 +4,22 @@
 // also writes every final shape as an OBJ file plus a .stretch file (max edge stretch per triangle) for
 // scripts/plot_results.py.
 //
-//   sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,material,meshes] [--n 25,50,100]
-//                        [--models none,crossover,dihedral,isometric,adaptive,lod] [--seconds 3] [--rate 60]
+// The fabric experiments (cantilever, drape_meter: bench/fabric_experiments.h) run per material preset.
+//
+//   sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,material,meshes,cantilever,drape_meter]
+//                        [--n 25,50,100] [--models none,crossover,dihedral,isometric,adaptive,lod]
+//                        [--presets cotton_shirting,denim,...] [--seconds 3] [--rate 60]
 //                        [--savings-level 4] [--mesh-dir DIR] [--out DIR] [--json] [--compression-springs]
-//                        [--substeps 10] [--spring-compliance 1e-4]
+//                        [--substeps 10] [--spring-compliance 1e-4] [--bending-rigidity 5e-6]
 // The meshes experiment reads disc.obj and hexagon_uv.obj from --mesh-dir, by default the package's share
 // directory next to the executable (<prefix>/share/sbd_cloth/meshes for <prefix>/lib/sbd_cloth/), where the build
 // copies them (devel space) and `catkin_make install` installs them: no path of the source tree is compiled in.
 // --experiment self_collision (not in the default list, it has its own fixed scenes and durations): the fold
 // in half at 2 m/s and the crumple, with self-collision on and off.
+#include "fabric_experiments.h"
+
 #include <sbd_cloth/core/cloth_solver.h>
+#include <sbd_cloth/core/material_presets.h>
 
 #include "self_collision_scenes.h"
 
@@ -37,7 +43,8 @@ using sbd_cloth::SolverOptions;
 using sbd_cloth::Vec3;
 using sbd_cloth::VertexIndex;
 
-const char* const kAllExperiments[] = {"hang_corner", "drape", "lod_savings", "material", "meshes"};
+const char* const kAllExperiments[] = {"hang_corner", "drape",      "lod_savings", "material",
+                                       "meshes",      "cantilever", "drape_meter"};
 const char* const kOtherExperiments[] = {"self_collision"};
 const BendingModel kAllModels[] = {BendingModel::kNone,     BendingModel::kCrossover,
                                    BendingModel::kDihedral, BendingModel::kIsometric,
@@ -56,6 +63,8 @@ struct Options {
   bool compression_springs = false;
   int substeps = 0;                // 0 = the solver's default
   double spring_compliance = 0.0;  // 0 = the solver's default
+  std::vector<std::string> presets;  // cantilever and drape_meter; empty = every preset
+  double bending_rigidity = -1.0;    // < 0 = the solver's default (the cotton_shirting preset's)
 };
 
 /// <prefix>/share/sbd_cloth/meshes for this executable at <prefix>/lib/sbd_cloth/sbd_cloth_experiment.
@@ -70,9 +79,10 @@ std::string defaultMeshDir() {
   std::fprintf(
       stderr,
       "sbd_cloth_experiment: %s\nusage: sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,"
-      "material,meshes,self_collision] [--n 25,50,100] [--models none,crossover,dihedral,isometric,adaptive,lod] "
-      "[--seconds 3] [--rate 60] [--savings-level 4] [--mesh-dir DIR] [--out DIR] [--json] "
-      "[--compression-springs] [--substeps 10] [--spring-compliance 1e-4]\n",
+      "material,meshes,cantilever,drape_meter,self_collision] [--n 25,50,100] [--models none,crossover,dihedral,isometric,"
+      "adaptive,lod] [--presets cotton_shirting,denim,...] [--seconds 3] [--rate 60] [--savings-level 4] "
+      "[--mesh-dir DIR] [--out DIR] [--json] [--compression-springs] [--substeps 10] "
+      "[--spring-compliance 1e-4] [--bending-rigidity 5e-6]\n",
       problem.c_str());
   std::exit(2);
 }
@@ -143,6 +153,19 @@ Options parseArguments(int argc, char** argv) {
       const double substeps = positiveNumber(flag, value());
       if (substeps != std::floor(substeps)) usage("--substeps needs an integer >= 1");
       options.substeps = static_cast<int>(substeps);
+    } else if (flag == "--bending-rigidity") {
+      const std::string text = value();
+      char* end = nullptr;
+      options.bending_rigidity = std::strtod(text.c_str(), &end);
+      if (end == text.c_str() || *end != '\0' || !(options.bending_rigidity >= 0.0) ||
+          !std::isfinite(options.bending_rigidity))
+        usage("--bending-rigidity needs a number >= 0 (N m), got '" + text + "'");
+    } else if (flag == "--presets") {
+      options.presets = splitList(value());
+      for (const std::string& p : options.presets) {
+        if (!sbd_cloth::findMaterialPreset(p))
+          usage("unknown preset '" + p + "' (presets: " + sbd_cloth::materialPresetNames() + ")");
+      }
     } else if (flag == "--spring-compliance") {
       options.spring_compliance = positiveNumber(flag, value());
     } else {
@@ -225,6 +248,8 @@ struct Run {
   sbd_cloth::BendingLevels levels;
   std::vector<Vec3> positions;
   double probe_drop = 0.0;  ///< height of the first pin minus the mean height of the probe vertices, m
+  double max_stretch_run = 0.0;  ///< worst max edge stretch over the run (metrics holds the end of the run)
+  int degenerate_run = 0;        ///< most degenerate (flipped or collapsed) triangles at any step of the run
 };
 
 Run simulate(const Scene& scene, const SolverOptions& options, const Options& run) {
@@ -232,9 +257,13 @@ Run simulate(const Scene& scene, const SolverOptions& options, const Options& ru
   for (VertexIndex v : scene.pins) solver.pin(v);
   std::vector<double> times;
   const int steps = std::max(1, static_cast<int>(std::lround(run.seconds * run.rate)));
-  for (int s = 0; s < steps; ++s) times.push_back(1e3 * solver.step(1.0 / run.rate).step_time);
-  std::sort(times.begin(), times.end());
   Run result;
+  for (int s = 0; s < steps; ++s) {
+    times.push_back(1e3 * solver.step(1.0 / run.rate).step_time);
+    result.max_stretch_run = std::max(result.max_stretch_run, solver.metrics().max_stretch);
+    result.degenerate_run = std::max(result.degenerate_run, solver.metrics().degenerate_triangles);
+  }
+  std::sort(times.begin(), times.end());
   result.metrics = solver.metrics();
   result.ms_per_step = times[times.size() / 2];
   result.springs = solver.bendingConstraintCount();
@@ -257,6 +286,7 @@ SolverOptions modelOptions(BendingModel model, const Options& run) {
   options.bending.compression_springs = run.compression_springs;
   if (run.substeps > 0) options.substeps = run.substeps;
   if (run.spring_compliance > 0.0) options.bending.spring_compliance = run.spring_compliance;
+  if (run.bending_rigidity >= 0.0) options.bending_rigidity = run.bending_rigidity;
   return options;
 }
 
@@ -360,7 +390,7 @@ std::string modelName(BendingModel model) { return sbd_cloth::bendingModelName(m
 // -----------------------------------------------------------------------------------------------
 
 void hangCornerExperiment(const Options& options, Reporter& report) {
-  report.section("hang_corner: hanging from one corner (paper Fig. 1, 5)", {});
+  report.section("hang_corner: hanging from one corner (paper Fig. 1, 5)", {"max stretch (run)", "degenerate (run)"});
   for (int n : options.sizes) {
     const Scene scene = hangCorner(n);
     for (BendingModel model : options.models) {
@@ -371,6 +401,7 @@ void hangCornerExperiment(const Options& options, Reporter& report) {
               scene.mesh.vertexCount(),
               simulate(scene, modelOptions(model, options), options),
               {}};
+      row.extra = {{"max_stretch_run", row.run.max_stretch_run}, {"degenerate_run", row.run.degenerate_run}};
       writeShape(options, "hang_corner_" + row.model + "_n" + std::to_string(n), scene, row.run);
       report.add(row);
     }
@@ -476,13 +507,15 @@ void materialExperiment(const Options& options, Reporter& report) {
 }
 
 void meshesExperiment(const Options& options, Reporter& report) {
-  report.section("meshes: non-grid meshes hanging from a boundary vertex (paper Fig. 7)", {});
+  report.section("meshes: non-grid meshes hanging from a boundary vertex (paper Fig. 7)",
+                 {"max stretch (run)", "degenerate (run)"});
   for (const char* file : {"disc.obj", "hexagon_uv.obj"}) {
     const Scene scene = meshScene(options.mesh_dir, file);
     for (BendingModel model : options.models) {
       Row row{"meshes", modelName(model),         file,
               0,        scene.mesh.vertexCount(), simulate(scene, modelOptions(model, options), options),
               {}};
+      row.extra = {{"max_stretch_run", row.run.max_stretch_run}, {"degenerate_run", row.run.degenerate_run}};
       const std::string stem = std::string(file).substr(0, std::string(file).rfind('.'));
       writeShape(options, "meshes_" + row.model + "_" + stem, scene, row.run);
       report.add(row);
@@ -552,6 +585,19 @@ int main(int argc, char** argv) {
       if (experiment == "material") materialExperiment(options, report);
       if (experiment == "meshes") meshesExperiment(options, report);
       if (experiment == "self_collision") selfCollisionExperiment(options, report);
+      if (experiment == "cantilever" || experiment == "drape_meter") {
+        sbd_cloth_bench::FabricRunOptions fabric;
+        fabric.sizes = options.sizes;
+        fabric.presets = options.presets;
+        if (fabric.presets.empty()) {
+          for (const sbd_cloth::MaterialPreset& p : sbd_cloth::materialPresets()) fabric.presets.push_back(p.name);
+        }
+        fabric.seconds = options.seconds;
+        fabric.json = options.json;
+        fabric.out_dir = options.out_dir;
+        if (experiment == "cantilever") sbd_cloth_bench::cantileverExperiment(fabric);
+        if (experiment == "drape_meter") sbd_cloth_bench::drapeMeterExperiment(fabric);
+      }
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sbd_cloth_experiment: %s\n", e.what());

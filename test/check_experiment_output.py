@@ -11,6 +11,9 @@ import tempfile
 COMMON = ["experiment", "model", "n", "vertices", "springs", "max_stretch", "edges_over_10pct", "degenerate",
           "min_area_ratio", "ms_per_step"]
 MODELS = ["none", "crossover", "dihedral", "isometric", "adaptive", "lod"]
+PRESETS = ["cotton_shirting", "denim"]  # the fabric experiments on two presets keep this test short
+CANTILEVER = ["preset", "bending_length", "expected_bending_length", "tip_deflection", "elastica_tip_deflection",
+              "length_ratio", "substeps"]
 SIZES = [6, 8]
 
 
@@ -22,7 +25,8 @@ def fail(message):
 def main():
     binary = sys.argv[1]
     with tempfile.TemporaryDirectory() as out:
-        run = subprocess.run([binary, "--n", ",".join(map(str, SIZES)), "--seconds", "0.1", "--json", "--out", out],
+        run = subprocess.run([binary, "--n", ",".join(map(str, SIZES)), "--seconds", "0.1", "--json", "--out", out,
+                              "--presets", ",".join(PRESETS)],
                              capture_output=True, text=True, timeout=300)
         if run.returncode != 0:
             fail("exit code %d: %s" % (run.returncode, run.stderr))
@@ -46,7 +50,8 @@ def main():
                 fail("non-numeric field in %s" % row)
         expected = {"hang_corner": len(SIZES) * len(MODELS), "drape": len(SIZES) * len(MODELS),
                     "lod_savings": 2 * len(SIZES), "material": 5 * (len(MODELS) - 1), "meshes": 2 * len(MODELS),
-                    "drape_spread": len(MODELS)}
+                    "drape_spread": len(MODELS), "cantilever": 4 * len(SIZES) * len(PRESETS),
+                    "drape_meter": len(SIZES) * len(PRESETS)}
         for experiment, count in expected.items():
             if len(of(experiment)) != count:
                 fail("%s: %d rows, expected %d" % (experiment, len(of(experiment)), count))
@@ -57,6 +62,22 @@ def main():
                 fail("hang_corner n=%d has %d vertices" % (row["n"], row["vertices"]))
             if (row["springs"] == 0) != (row["model"] == "none"):
                 fail("hang_corner %s has %d bending constraints" % (row["model"], row["springs"]))
+        for row in of("hang_corner") + of("meshes"):
+            if "max_stretch_run" not in row or "degenerate_run" not in row:
+                fail("%s row without the worst-over-the-run figures: %s" % (row["experiment"], row))
+            if row["max_stretch_run"] < row["max_stretch"] - 1e-9:
+                fail("%s: worst stretch over the run below the end's: %s" % (row["experiment"], row))
+        for row in of("cantilever"):
+            missing = [key for key in CANTILEVER if key not in row]
+            if missing:
+                fail("cantilever row lacks %s: %s" % (missing, row))
+            if not (row["tip_deflection"] > 0 and row["elastica_tip_deflection"] > 0 and row["bending_length"] > 0):
+                fail("cantilever row with a non-positive length: %s" % row)
+        if sorted({r["preset"] for r in of("cantilever")}) != sorted(PRESETS):
+            fail("cantilever presets: %s" % {r["preset"] for r in of("cantilever")})
+        for row in of("drape_meter"):
+            if not 0.0 < row.get("drape_coefficient", -1.0) <= 1.05:
+                fail("drape_meter row without a drape coefficient in (0, 1]: %s" % row)
         for row in of("drape"):
             if "sag" not in row or "tip_droop" not in row:
                 fail("drape row without sag / tip_droop: %s" % row)
@@ -102,6 +123,9 @@ def main():
     bad = subprocess.run([binary, "--experiment", "hang_sideways"], capture_output=True, text=True, timeout=60)
     if bad.returncode != 2 or "unknown experiment 'hang_sideways'" not in bad.stderr:
         fail("bad experiment name: exit %d, %s" % (bad.returncode, bad.stderr))
+    bad = subprocess.run([binary, "--presets", "tinfoil"], capture_output=True, text=True, timeout=60)
+    if bad.returncode != 2 or "unknown preset 'tinfoil' (presets: cotton_shirting, denim" not in bad.stderr:
+        fail("bad preset name: exit %d, %s" % (bad.returncode, bad.stderr))
     print("OK: %d JSON lines, every experiment and field present" % len(rows))
 
 

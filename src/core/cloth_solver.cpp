@@ -97,6 +97,10 @@ void ClothSolver::buildStages(const ClothMesh& mesh) {
     bending_stages_.push_back(stage.get());
     if (const auto* springs = dynamic_cast<const SpringStage*>(stage.get())) springs_ = &springs->network();
   }
+  // The physical rigidity after the model's springs or elements (which, for lod, spread load near the pins).
+  auto rigidity = std::make_unique<BendingRigidityStage>(std::make_unique<BendingRigidity>(mesh, *topology_));
+  rigidity_ = rigidity.get();
+  stages_.push_back(std::move(rigidity));
   stages_.push_back(std::make_unique<StrainTriangleStage>(triangles_, state_.vertexCount()));
   auto self_collision = std::make_unique<SelfCollisionStage>(mesh.triangles, *topology_, mesh.positions);
   self_collision_ = self_collision.get();
@@ -108,6 +112,8 @@ void ClothSolver::buildStages(const ClothMesh& mesh) {
 }
 
 const SpringNetwork* ClothSolver::springNetwork() const { return springs_; }
+
+const BendingRigidity& ClothSolver::bendingRigidity() const { return rigidity_->rigidity(); }
 
 std::vector<const ConstraintStage*> ClothSolver::stages() const {
   std::vector<const ConstraintStage*> list;

@@ -43,6 +43,7 @@ std::string SolverOptions::validate() const {
   require(std::isfinite(areal_density) && areal_density > 0.0, "areal_density", "> 0 kg/m^2", areal_density);
   require(finite_at_least(stretch_compliance, 0.0), "stretch_compliance", ">= 0 m/N", stretch_compliance);
   require(finite_at_least(shear_compliance, 0.0), "shear_compliance", ">= 0 m/N", shear_compliance);
+  require(finite_at_least(bending_rigidity, 0.0), "bending_rigidity", ">= 0 N m", bending_rigidity);
   require(finite_at_least(strain_damping, 0.0), "strain_damping", ">= 0 s", strain_damping);
   require(finite_at_least(deformation_damping, 0.0), "deformation_damping", ">= 0 1/s", deformation_damping);
   require(finite_at_least(air_drag, 0.0), "air_drag", ">= 0 1/s", air_drag);

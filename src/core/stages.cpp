@@ -238,6 +238,19 @@ void IsometricStage::solve(SolverState& state, const SubstepContext& context) {
   }
 }
 
+// --- bending rigidity ---------------------------------------------------------------------------------------
+
+void BendingRigidityStage::beginSubstep(const SolverState&, const SubstepContext& context) {
+  resetLambda(&lambda_, 3 * rigidity_->rows(), context);
+}
+
+void BendingRigidityStage::solve(SolverState& state, const SubstepContext& context) {
+  const double rigidity = context.options->bending_rigidity;
+  if (!(rigidity > 0.0)) return;
+  rigidity_->solve(rigidity, context.h, state.positions.data(), state.inverse_masses.data(),
+                   context.accumulate_lambda ? lambda_.data() : nullptr, state.held_impulse.data());
+}
+
 // --- strain triangles --------------------------------------------------------------------------------------
 
 StrainTriangleStage::StrainTriangleStage(const std::vector<StrainTriangleRest>& triangles,

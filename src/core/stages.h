@@ -3,6 +3,7 @@
 #pragma once
 
 #include <sbd_cloth/core/bending.h>
+#include <sbd_cloth/core/bending_rigidity.h>
 #include <sbd_cloth/core/constraint_stage.h>
 #include <sbd_cloth/core/obstacles.h>
 #include <sbd_cloth/core/self_collision.h>
@@ -78,6 +79,23 @@ class IsometricStage : public ConstraintStage {
  private:
   std::vector<IsometricElement> elements_;
   std::vector<double> lambda_;  // three per element (the vector constraint's components)
+};
+
+/// The physical bending rigidity options.bending_rigidity (N m; bending_rigidity.h: the plate's curvature
+/// elements as one sparse matrix), after the bending model's stages and before the strain triangles. Idle while
+/// the rigidity is 0.
+class BendingRigidityStage : public ConstraintStage {
+ public:
+  explicit BendingRigidityStage(std::unique_ptr<BendingRigidity> rigidity) : rigidity_(std::move(rigidity)) {}
+  const char* name() const override { return "bending rigidity"; }
+  std::size_t constraintCount() const override { return rigidity_->rows(); }
+  void beginSubstep(const SolverState& state, const SubstepContext& context) override;
+  void solve(SolverState& state, const SubstepContext& context) override;
+  const BendingRigidity& rigidity() const { return *rigidity_; }
+
+ private:
+  std::unique_ptr<BendingRigidity> rigidity_;
+  std::vector<double> lambda_;  // three per row (the vector constraints' components), iterations > 1
 };
 
 /// The SBD strain triangles (Green strain, or the normalised variants of the options), colour by colour.

@@ -136,6 +136,7 @@ bool ClothNode::init() {
   config.gravity_z = solver_options.gravity.z();
   config.stretch_compliance = solver_options.stretch_compliance;
   config.shear_compliance = solver_options.shear_compliance;
+  config.bending_rigidity = solver_options.bending_rigidity;
   config.spring_compliance = solver_options.bending.spring_compliance;
   config.bending_compliance = solver_options.bending.bending_compliance;
   config.strain_damping = solver_options.strain_damping;
@@ -318,6 +319,7 @@ void ClothNode::onReconfigure(const ClothConfig& config, uint32_t /*level*/) {
   options.gravity = Vec3(config.gravity_x, config.gravity_y, config.gravity_z);
   options.stretch_compliance = config.stretch_compliance;
   options.shear_compliance = config.shear_compliance;
+  options.bending_rigidity = config.bending_rigidity;
   options.bending.spring_compliance = config.spring_compliance;
   options.bending.bending_compliance = config.bending_compliance;
   options.strain_damping = config.strain_damping;

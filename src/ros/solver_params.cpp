@@ -1,3 +1,4 @@
+#include <sbd_cloth/core/material_presets.h>
 #include <sbd_cloth/core/obstacle_mesh.h>
 #include <sbd_cloth/ros/mesh_params.h>
 #include <sbd_cloth/ros/parameters.h>
@@ -24,6 +25,7 @@ constexpr std::pair<const char*, const char*> kOptionKeys[] = {
     {"areal_density", "material/areal_density"},
     {"stretch_compliance", "material/stretch_compliance"},
     {"shear_compliance", "material/shear_compliance"},
+    {"bending_rigidity", "material/bending_rigidity"},
     {"normalize_stretch", "material/normalize_stretch"},
     {"normalize_shear", "material/normalize_shear"},
     {"strain_damping", "damping/strain"},
@@ -277,10 +279,20 @@ SolverOptions loadSolverOptions(const ros::NodeHandle& nh) {
   const std::vector<double> gravity = readDoubleList(
       nh, "solver/gravity", 3, {o.gravity.x(), o.gravity.y(), o.gravity.z()}, "[x, y, z] in m/s^2");
   o.gravity = Vec3(gravity[0], gravity[1], gravity[2]);
+  // The preset sets the material first; explicit material keys override it.
+  const std::string preset_name =
+      readString(nh, "material/preset", materialPresets().front().name, "(" + materialPresetNames() + ")");
+  const MaterialPreset* preset = findMaterialPreset(preset_name);
+  if (!preset) {
+    throw ParameterError(fullKey(nh, "material/preset") + ": expected one of " + materialPresetNames() +
+                         ", got the string '" + preset_name + "'");
+  }
+  applyMaterialPreset(*preset, &o);
   o.areal_density = readDouble(nh, "material/areal_density", o.areal_density, "(> 0, in kg/m^2)");
   o.stretch_compliance =
       readDouble(nh, "material/stretch_compliance", o.stretch_compliance, "(>= 0, in m/N)");
   o.shear_compliance = readDouble(nh, "material/shear_compliance", o.shear_compliance, "(>= 0, in m/N)");
+  o.bending_rigidity = readDouble(nh, "material/bending_rigidity", o.bending_rigidity, "(>= 0, in N m)");
   o.normalize_stretch = readBool(nh, "material/normalize_stretch", o.normalize_stretch, "");
   o.normalize_shear = readBool(nh, "material/normalize_shear", o.normalize_shear, "");
   o.strain_damping = readDouble(nh, "damping/strain", o.strain_damping, "(>= 0, in s)");
@@ -383,7 +395,8 @@ std::string describeSolverOptions(const SolverOptions& o) {
   out << o.substeps << " substeps x " << o.iterations << " iteration(s), " << o.threads
       << (o.threads == 0 ? " (all cores)" : "") << " thread(s), gravity " << formatVec(o.gravity)
       << " m/s^2, areal density " << o.areal_density << " kg/m^2, stretch / shear compliance "
-      << o.stretch_compliance << " / " << o.shear_compliance << " m/N, damping strain " << o.strain_damping
+      << o.stretch_compliance << " / " << o.shear_compliance << " m/N, bending rigidity " << o.bending_rigidity
+      << " N m, damping strain " << o.strain_damping
       << " s, deformation " << o.deformation_damping << " 1/s, air drag " << o.air_drag
       << " 1/s, contact thickness " << o.collision_thickness << " m, bending model "
       << bendingModelName(o.bending.model) << " (pin ring " << o.bending.pin_ring << "), self-collision ";

@@ -358,12 +358,17 @@ TEST(ClothSolver, NonFiniteStepIsRolledBackAndReported) {
 // The stage list of constraint_stage.h: bending first, the strain triangles last among the iterated stages,
 // self-collision and then the obstacle contacts once per substep after them; counts come from the stages.
 TEST(ClothSolver, StagesRunInTheDocumentedOrder) {
+  const std::vector<std::string> after = {"bending rigidity", "strain triangles", "self-collision",
+                                          "obstacle contacts"};
+  auto with = [&](const char* bending) {
+    std::vector<std::string> names{bending};
+    names.insert(names.end(), after.begin(), after.end());
+    return names;
+  };
   const std::pair<BendingModel, std::vector<std::string>> expected[] = {
-      {BendingModel::kLod, {"lod springs", "strain triangles", "self-collision", "obstacle contacts"}},
-      {BendingModel::kCrossover, {"crossover springs", "strain triangles", "self-collision", "obstacle contacts"}},
-      {BendingModel::kDihedral, {"dihedral", "strain triangles", "self-collision", "obstacle contacts"}},
-      {BendingModel::kIsometric, {"isometric", "strain triangles", "self-collision", "obstacle contacts"}},
-      {BendingModel::kNone, {"strain triangles", "self-collision", "obstacle contacts"}},
+      {BendingModel::kLod, with("lod springs")},     {BendingModel::kCrossover, with("crossover springs")},
+      {BendingModel::kDihedral, with("dihedral")},   {BendingModel::kIsometric, with("isometric")},
+      {BendingModel::kNone, after},
   };
   for (const auto& [model, names] : expected) {
     SolverOptions options;
@@ -373,7 +378,8 @@ TEST(ClothSolver, StagesRunInTheDocumentedOrder) {
     std::size_t bending = 0;
     for (const ConstraintStage* stage : solver.stages()) {
       actual.emplace_back(stage->name());
-      if (actual.size() < names.size() - 2) bending += stage->constraintCount();
+      // The bending model's stages come before the rigidity (which bendingConstraintCount() leaves out).
+      if (actual.size() < names.size() - 3) bending += stage->constraintCount();
       EXPECT_EQ(stage->phase() == StagePhase::kAfterIterations,
                 actual.back() == "self-collision" || actual.back() == "obstacle contacts");
     }

@@ -104,6 +104,15 @@ class BrokenConfigTest(unittest.TestCase):
         self.run_refused('broken_compliance',
                          '/broken_compliance/material/stretch_compliance: expected >= 0 m/N, got -1')
 
+    def test_negative_bending_rigidity(self):
+        self.run_refused('broken_rigidity',
+                         '/broken_rigidity/material/bending_rigidity: expected >= 0 N m, got -1e-05')
+
+    def test_unknown_material_preset(self):
+        self.run_refused('broken_preset', "/broken_preset/material/preset: expected one of cotton_shirting, denim, "
+                                          "knit_jersey, silk, polyester, wool_suiting, terry_towel, got the string "
+                                          "'tinfoil'")
+
     def test_damping_not_a_number(self):
         self.run_refused('broken_damping',
                          "/broken_damping/damping/strain: expected a number (>= 0, in s), got the string 'soft'")

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <sbd_cloth/core/bending.h>
+#include <sbd_cloth/core/bending_rigidity.h>
 #include <sbd_cloth/core/constraint_stage.h>
 #include <sbd_cloth/core/metrics.h>
 #include <sbd_cloth/core/obstacles.h>
@@ -23,6 +24,7 @@
 
 namespace sbd_cloth {
 
+class BendingRigidityStage;
 class ObstacleContactStage;
 class SelfCollisionStage;
 
@@ -124,6 +126,9 @@ class ClothSolver {
   std::size_t bendingConstraintCount() const;
   /// The spring network of the crossover, adaptive and lod models; null for the others.
   const SpringNetwork* springNetwork() const;
+  /// The curvature elements of options().bending_rigidity (built for every mesh; solved while the rigidity
+  /// is > 0).
+  const BendingRigidity& bendingRigidity() const;
   /// The constraint stages in the order they run (constraint_stage.h).
   std::vector<const ConstraintStage*> stages() const;
   /// Ring levels in use (adaptive and lod; zero otherwise).
@@ -200,6 +205,7 @@ class ClothSolver {
   const SpringNetwork* springs_ = nullptr;              // the spring stage's network, if any
   ObstacleContactStage* contacts_ = nullptr;            // always present
   SelfCollisionStage* self_collision_ = nullptr;        // always present (idle while disabled)
+  const BendingRigidityStage* rigidity_ = nullptr;      // always present (idle while the rigidity is 0)
   ObstacleContacts& obstacleContacts();
   const ObstacleContacts& obstacleContacts() const;
 

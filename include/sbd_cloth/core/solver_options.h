@@ -81,15 +81,21 @@ struct SolverOptions {
   /// Gravity in the cloth frame, m/s^2.
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);
 
-  // --- material ---
-  /// Areal density, kg/m^2 (cotton shirting about 0.1-0.15). Vertex masses are lumped: each triangle gives a
-  /// third of its rest-area mass to each of its vertices.
-  double areal_density = 0.1;
-  /// XPBD compliance of the two stretch constraints, m/N per unit strain (inverse membrane stiffness in N/m;
-  /// 1e-4 = 10 kN/m). Divided by each triangle's rest area, so stiffness does not depend on the resolution.
-  double stretch_compliance = 1e-4;
-  /// XPBD compliance of the shear constraint, m/N.
-  double shear_compliance = 1e-3;
+  // --- material (defaults: the cotton_shirting preset of material_presets.h, sources in docs/materials.md) ---
+  /// Areal density, kg/m^2. Vertex masses are lumped: each triangle gives a third of its rest-area mass to
+  /// each of its vertices.
+  double areal_density = 0.12;
+  /// XPBD compliance of the two stretch constraints, m/N per unit strain. Divided by each triangle's rest
+  /// area, so stiffness does not depend on the resolution. The constraint is S_ii - 1 = 2 e for a small
+  /// strain e, so a membrane of tensile stiffness Y (N/m) has compliance 4 / Y (4e-3: Y = 1 kN/m).
+  double stretch_compliance = 4e-3;
+  /// XPBD compliance of the shear constraint, m/N: 1 / shear stiffness (N/m per rad of shear angle; the
+  /// constraint S_12 is the shear angle for small strains). 0.04: 25 N/m.
+  double shear_compliance = 0.04;
+  /// Flexural rigidity per unit width, N m (G = W c^3 of the cantilever test, W the weight per area, c the
+  /// bending length): curvature elements of bending_rigidity.h, alongside the bending model's springs, with
+  /// the same bending at every resolution. 0 disables them.
+  double bending_rigidity = 5e-6;
   /// Stretch constraints on |f_i| - 1 instead of S_ii - 1 (SBD's normalised variant).
   bool normalize_stretch = false;
   /// Shear constraint on the cosine between the deformed material axes instead of S_12 (decouples shear

@@ -1,0 +1,94 @@
+// Physical bending rigidity of the cloth: a plate bending energy G/2 * integral of |II|^2 (the Kirchhoff plate
+// with Poisson's ratio 0, II the second fundamental form) that the mesh reproduces at every resolution, so the
+// same rigidity G (N m, the flexural rigidity per unit width that the cantilever test measures, G = W c^3)
+// gives the same bending on every mesh.
+//
+// Discretisation (docs/algorithm.md "Bending rigidity" has the derivation and the measurements): for each
+// interior edge e, Bergou, Wardetzky, Harmon, Zorin, Grinspun 2006 ("A Quadratic Bending Model for
+// Inextensible Surfaces") give the linear hinge measure v_e = sum_i K_i x_i with the cotangent weights K of
+// the edge's four vertices. For a surface near its flat rest state, v_e = 1/2 <II, P_e> n, P_e = sum_i K_i
+// p_i p_i^T from the rest positions p_i in the triangle's plane, exactly for a quadratic surface on any
+// triangulation. Each triangle fits II by least squares to the relations of its own hinged edges and those
+// of the triangles across them (up to 9; exact for a quadratic patch), and adds the fit's residual (zero for a
+// quadratic patch) to its energy: E_t = G/2 A (|II_11|^2 + |II_22|^2 + 2 |II_12|^2 + |r|^2 / A^2). Without the
+// residual, the hinge patterns a triangle's fit does not see make the plate soft (a clamped strip drooped 1.5
+// to 1.8 times the elastica's, the more the narrower); with it, the strip converges on the elastica with an
+// error that halves with the cell size. Every term is a fixed linear combination of a few positions, i.e. a
+// linear XPBD vector constraint. (Imposing t^T II t = 0 on a free edge, the moment-free condition, instead of
+// fitting boundary triangles to their neighbours' hinges, left the boundary row's curl unseen.)
+// Measured (test_bending_rigidity): the energy of a cylinder is the plate's G/2 kappa^2 A in every direction
+// on both grid triangulations and on grids jittered by +-30 % of the spacing (except the boundary triangles,
+// where a cylinder breaks the free-edge condition). Bergou's own per-edge energy depends on the bending
+// direction (3x more along a grid diagonal), and a vertex Laplacian energy (mean curvature only, Poisson's
+// ratio 1) lets free edges curl at no cost: a 4-cell cantilever strip then droops twice the elastica's.
+#pragma once
+
+#include <sbd_cloth/core/mesh.h>
+#include <sbd_cloth/core/topology.h>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace sbd_cloth {
+
+/// The constraints of one triangle, each a linear vector constraint C_k = scale_k sum_i a_ki x_stencil(i) with
+/// XPBD compliance 1 / G: rows 0-2 are II_11, II_22, II_12 (scale sqrt(A), sqrt(A), sqrt(2 A)), the
+/// following rows the residual of the least-squares fit of II to the hinges (zero for a quadratic patch; scale
+/// 1 / sqrt(A), see the file comment).
+struct RigidityElement {
+  std::uint32_t first_vertex;  ///< stencil entries [first_vertex, first_vertex + vertex_count)
+  std::uint32_t vertex_count;
+  std::uint32_t first_row;     ///< rows [first_row, first_row + row_count); row k's coefficients start at
+                               ///< first_coefficient + (k - first_row) * vertex_count
+  std::uint32_t row_count;
+  std::uint32_t first_coefficient;
+};
+
+class BendingRigidity {
+ public:
+  /// One element per triangle of the rest mesh (skipped where its relations are singular: a degenerate
+  /// triangle, or a mesh too small to fit II). Cloth is flat at rest: a curved rest mesh gives the
+  /// material's metric, not a rest curvature (Bergou et al.'s model has none either).
+  BendingRigidity(const ClothMesh& mesh, const MeshTopology& topology);
+
+  std::size_t size() const { return elements_.size(); }
+  /// Vector constraints in all (3 per element plus the fit residuals).
+  std::size_t rows() const { return scale_.size(); }
+
+  /// One XPBD sweep over the elements for rigidity G (N m, > 0) at substep h (s).
+  /// With `lambda` null (one iteration per substep, lambda reset every substep) the element uses the
+  /// compliance alpha~ = max(1/(G h^2), sum_i w_i |grad_i C|^2) instead of XPBD's 1/(G h^2) + sum_i w_i
+  /// |grad_i C|^2: with lambda reset, plain XPBD settles where the constraint force is C / (1/G + h^2 sum w
+  /// |grad C|^2), softer than G by a term that grows as 1/l^4 with the resolution; the compensated form settles
+  /// at C G exactly while h^2 G sum w |grad C|^2 <= 1 and is a hard constraint beyond (then softer than G:
+  /// more substeps are needed; numericalRatio() reports how far). With `lambda` (9 per element, iterations >
+  /// 1), standard XPBD, exact at convergence.
+  /// Where h^2 G w_i sum_j |K_ij| <= 1 for every free vertex (Gershgorin's bound on the explicit sweep's
+  /// stability; the usual case, e.g. the node's default cloth), the sweep applies the elastic force
+  /// h^2 w_i G sum_j K_ij x_j vertex by vertex from the assembled matrix, which the compensated element
+  /// projections reduce to in that range, at a fraction of their cost.
+  void solve(double rigidity, double h, Vec3* x, const double* inverse_masses, double* lambda,
+             Vec3* held_impulse) const;
+
+  /// Energy G/2 sum |C|^2 of positions x, J (for tests and experiments).
+  double energy(const std::vector<Vec3>& x, double rigidity) const;
+
+  /// max over elements of h^2 G sum_i w_i |grad_i C|^2 for the given inverse masses: <= 1 means the solve
+  /// gives the rigidity exactly at equilibrium; above, the element acts as a hard constraint.
+  double numericalRatio(double rigidity, double h, const std::vector<double>& inverse_masses) const;
+
+ private:
+  std::vector<RigidityElement> elements_;
+  std::vector<VertexIndex> stencil_;
+  std::vector<double> scale_;        // per row
+  std::vector<double> coefficient_;  // per row and stencil entry, 1/m^2
+  // The energy as one sparse symmetric matrix, E = G/2 sum_ij K_ij x_i . x_j (CSR over vertices): the
+  // explicit sweep of the compliant range costs its nonzeros instead of every element's rows.
+  std::vector<std::uint32_t> matrix_offsets_;
+  std::vector<VertexIndex> matrix_columns_;
+  std::vector<double> matrix_values_;
+  std::vector<double> row_sums_;  // sum_j |K_ij| per vertex: the explicit sweep's stability bound
+};
+
+}  // namespace sbd_cloth

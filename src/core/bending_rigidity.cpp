@@ -1,0 +1,263 @@
+#include <sbd_cloth/core/bending_rigidity.h>
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+namespace sbd_cloth {
+namespace {
+
+/// cot of the angle between a and b (0 for a degenerate corner).
+double cotangent(const Vec3& a, const Vec3& b) {
+  const double sine = a.cross(b).norm();
+  return sine > 0.0 ? a.dot(b) / sine : 0.0;
+}
+
+}  // namespace
+
+BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topology) {
+  (void)topology;
+  const std::vector<Vec3>& p = mesh.positions;
+  // Opposite vertices of every edge; triangles of every edge.
+  std::map<std::pair<VertexIndex, VertexIndex>, std::vector<std::size_t>> edge_triangles;
+  auto key = [](VertexIndex a, VertexIndex b) { return std::make_pair(std::min(a, b), std::max(a, b)); };
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    for (int k = 0; k < 3; ++k) edge_triangles[key(mesh.triangles[t][k], mesh.triangles[t][(k + 1) % 3])].push_back(t);
+  }
+  auto opposite = [&](std::size_t t, VertexIndex a, VertexIndex b) {
+    for (VertexIndex v : mesh.triangles[t]) {
+      if (v != a && v != b) return v;
+    }
+    return a;
+  };
+  elements_.reserve(mesh.triangles.size());
+  for (std::size_t ti = 0; ti < mesh.triangles.size(); ++ti) {
+    const Triangle& t = mesh.triangles[ti];
+    const Vec3 u = p[t[1]] - p[t[0]];
+    const Vec3 normal = u.cross(p[t[2]] - p[t[0]]);
+    const double area = 0.5 * normal.norm();
+    if (!(area > 0.0)) continue;
+    // The triangle's plane frame: 2D rest coordinates of any stencil vertex.
+    const Vec3 axis1 = u.normalized(), axis2 = normal.normalized().cross(axis1);
+    auto plane = [&](VertexIndex v) {
+      const Vec3 d = p[v] - p[t[0]];
+      return Vec2(d.dot(axis1), d.dot(axis2));
+    };
+    // The hinged edges whose relations fit this triangle's II: its own and those of the triangles across
+    // them (up to 9).
+    std::vector<std::pair<VertexIndex, VertexIndex>> hinges;
+    std::vector<std::size_t> across;
+    for (int k = 0; k < 3; ++k) {
+      const auto& sharing = edge_triangles[key(t[k], t[(k + 1) % 3])];
+      if (sharing.size() != 2) continue;
+      hinges.push_back(key(t[k], t[(k + 1) % 3]));
+      across.push_back(sharing[0] == ti ? sharing[1] : sharing[0]);
+    }
+    {
+      for (std::size_t other : across) {
+        const Triangle& o = mesh.triangles[other];
+        for (int k = 0; k < 3; ++k) {
+          const auto edge = key(o[k], o[(k + 1) % 3]);
+          if (edge_triangles[edge].size() == 2 && std::find(hinges.begin(), hinges.end(), edge) == hinges.end())
+            hinges.push_back(edge);
+        }
+      }
+    }
+    if (hinges.size() < 3) continue;
+    // Relation of hinge e: <(P_11 / 2, P_22 / 2, P_12), II> = sum_i K_i x_i.
+    std::vector<VertexIndex> stencil;
+    auto slot = [&](VertexIndex v) {
+      const auto found = std::find(stencil.begin(), stencil.end(), v);
+      if (found != stencil.end()) return static_cast<int>(found - stencil.begin());
+      stencil.push_back(v);
+      return static_cast<int>(stencil.size() - 1);
+    };
+    Eigen::MatrixXd rows(hinges.size(), 3);
+    std::vector<std::vector<std::pair<int, double>>> hinge_weights(hinges.size());
+    for (std::size_t h = 0; h < hinges.size(); ++h) {
+      const auto [a, b] = hinges[h];
+      const auto& sharing = edge_triangles[hinges[h]];
+      // Bergou et al. 2006, eq. 7 notation: edge x0-x1, opposite x2 and x3.
+      const VertexIndex o0 = opposite(sharing[0], a, b), o1 = opposite(sharing[1], a, b);
+      const Vec3 &x0 = p[a], &x1 = p[b], &x2 = p[o0], &x3 = p[o1];
+      const Vec3 edge = x1 - x0;
+      const double c01 = cotangent(edge, x2 - x0), c02 = cotangent(edge, x3 - x0);
+      const double c03 = cotangent(-edge, x2 - x1), c04 = cotangent(-edge, x3 - x1);
+      const VertexIndex vertex[4] = {a, b, o0, o1};
+      const double weight[4] = {c03 + c04, c01 + c02, -c01 - c03, -c02 - c04};
+      Eigen::Matrix2d moment = Eigen::Matrix2d::Zero();  // P_e = sum_i K_i p_i p_i^T
+      for (int i = 0; i < 4; ++i) {
+        const Vec2 q = plane(vertex[i]);
+        moment += weight[i] * q * q.transpose();
+        hinge_weights[h].push_back({slot(vertex[i]), weight[i]});
+      }
+      rows.row(h) << 0.5 * moment(0, 0), 0.5 * moment(1, 1), moment(0, 1);
+    }
+    // II = (R^T R)^-1 R^T v; the residual v - R II (zero for a quadratic patch) in an orthonormal basis of
+    // its (H - 3)-dimensional space.
+    const Eigen::Matrix3d normal_matrix = rows.transpose() * rows;
+    const Eigen::FullPivLU<Eigen::Matrix3d> lu(normal_matrix);
+    const double size = normal_matrix.cwiseAbs().maxCoeff();
+    if (!lu.isInvertible() || std::abs(lu.determinant()) < 1e-12 * size * size * size) continue;
+    const Eigen::MatrixXd fit = lu.inverse() * rows.transpose();  // 3 x H
+    const int hinge_count = static_cast<int>(hinges.size());
+    const Eigen::MatrixXd projector =
+        Eigen::MatrixXd::Identity(hinge_count, hinge_count) - rows * fit;  // onto the residual space
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(0.5 * (projector + projector.transpose()));
+    std::vector<Eigen::VectorXd> residual_rows;
+    for (int k = 0; k < hinge_count; ++k) {
+      if (eigen.eigenvalues()[k] > 0.5) residual_rows.push_back(eigen.eigenvectors().col(k));
+    }
+    RigidityElement element;
+    element.first_vertex = static_cast<std::uint32_t>(stencil_.size());
+    element.vertex_count = static_cast<std::uint32_t>(stencil.size());
+    element.first_row = static_cast<std::uint32_t>(scale_.size());
+    element.row_count = static_cast<std::uint32_t>(3 + residual_rows.size());
+    element.first_coefficient = static_cast<std::uint32_t>(coefficient_.size());
+    // Rows: II_11, II_22, II_12, then the residuals. A residual is a hinge measure (m * 1/m^2 * m^2 = m); the
+    // weight kResidualWeight / A^2 gives it II's units, so that its energy G/2 A |r|^2 / A^2 is of the size of
+    // the curvature energy of a non-smooth pattern with hinges of that size.
+    constexpr double kResidualWeight = 1.0;
+    const double scales[3] = {std::sqrt(area), std::sqrt(area), std::sqrt(2.0 * area)};
+    for (int r = 0; r < 3; ++r) scale_.push_back(scales[r]);
+    for (std::size_t j = 0; j < residual_rows.size(); ++j) scale_.push_back(std::sqrt(kResidualWeight / area));
+    std::vector<double> row_coefficients(element.row_count * stencil.size(), 0.0);
+    for (int h = 0; h < hinge_count; ++h) {
+      for (const auto& [index, weight] : hinge_weights[h]) {
+        for (int r = 0; r < 3; ++r) row_coefficients[r * stencil.size() + index] += fit(r, h) * weight;
+        for (std::size_t j = 0; j < residual_rows.size(); ++j) {
+          row_coefficients[(3 + j) * stencil.size() + index] += residual_rows[j][h] * weight;
+        }
+      }
+    }
+    stencil_.insert(stencil_.end(), stencil.begin(), stencil.end());
+    coefficient_.insert(coefficient_.end(), row_coefficients.begin(), row_coefficients.end());
+    elements_.push_back(element);
+  }
+  // Assemble K = sum over rows of scale^2 a a^T.
+  const std::size_t n = mesh.vertexCount();
+  std::vector<std::map<VertexIndex, double>> rows_of(n);
+  for (const RigidityElement& element : elements_) {
+    const VertexIndex* stencil = stencil_.data() + element.first_vertex;
+    for (std::uint32_t k = 0; k < element.row_count; ++k) {
+      const double s2 = scale_[element.first_row + k] * scale_[element.first_row + k];
+      const double* a = coefficient_.data() + element.first_coefficient + k * element.vertex_count;
+      for (std::uint32_t i = 0; i < element.vertex_count; ++i) {
+        for (std::uint32_t j = 0; j < element.vertex_count; ++j) rows_of[stencil[i]][stencil[j]] += s2 * a[i] * a[j];
+      }
+    }
+  }
+  matrix_offsets_.assign(n + 1, 0);
+  for (std::size_t v = 0; v < n; ++v) {
+    double row_sum = 0.0;
+    for (const auto& [column, value] : rows_of[v]) {
+      matrix_columns_.push_back(column);
+      matrix_values_.push_back(value);
+      row_sum += std::abs(value);
+    }
+    matrix_offsets_[v + 1] = static_cast<std::uint32_t>(matrix_columns_.size());
+    row_sums_.push_back(row_sum);
+  }
+}
+
+// XPBD (Macklin, Mueller, Chentanez 2016, eq. 18) on each linear vector constraint C_k = scale_k sum_i a_i x_i;
+// its three spatial components share one denominator, so one projection solves all three (as solveIsometric
+// does). The rows of an element are solved one after the other (Gauss-Seidel).
+void BendingRigidity::solve(double rigidity, double h, Vec3* x, const double* w, double* lambda,
+                            Vec3* held_impulse) const {
+  const double alpha_tilde = 1.0 / (rigidity * h * h);
+  if (!lambda) {
+    // The compliant range: the compensated projection of every row is dlambda = -C / alpha~, i.e. the elastic
+    // force applied explicitly; summed over the rows that is the force -G K x. Applied vertex by vertex
+    // (Gauss-Seidel over vertices) when Gershgorin's bound says it is stable everywhere.
+    const double h2g = h * h * rigidity;
+    bool explicit_range = true;
+    for (std::size_t v = 0; v < row_sums_.size() && explicit_range; ++v) {
+      explicit_range = h2g * w[v] * row_sums_[v] <= 1.0;
+    }
+    if (explicit_range) {
+      for (std::size_t v = 0; v + 1 < matrix_offsets_.size(); ++v) {
+        if (matrix_offsets_[v] == matrix_offsets_[v + 1]) continue;
+        Vec3 kx = Vec3::Zero();
+        for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) {
+          kx += matrix_values_[e] * x[matrix_columns_[e]];
+        }
+        const Vec3 correction = -h2g * kx;  // h^2 times the elastic force on v
+        if (w[v] == 0.0) {
+          held_impulse[v] += correction;
+        } else {
+          x[v] += w[v] * correction;
+        }
+      }
+      return;
+    }
+  }
+  for (const RigidityElement& element : elements_) {
+    const VertexIndex* stencil = stencil_.data() + element.first_vertex;
+    for (std::uint32_t k = 0; k < element.row_count; ++k) {
+      const double s = scale_[element.first_row + k];
+      const double* a = coefficient_.data() + element.first_coefficient + k * element.vertex_count;
+      Vec3 c = Vec3::Zero();
+      double denominator = 0.0;
+      for (std::uint32_t i = 0; i < element.vertex_count; ++i) {
+        c += a[i] * x[stencil[i]];
+        denominator += w[stencil[i]] * a[i] * a[i];
+      }
+      c *= s;
+      denominator *= s * s;
+      Vec3 dlambda;
+      if (lambda) {
+        double* l = lambda + 3 * (element.first_row + k);
+        if (!(denominator + alpha_tilde > 0.0)) continue;
+        dlambda = (-c - alpha_tilde * Vec3(l[0], l[1], l[2])) / (denominator + alpha_tilde);
+        for (int axis = 0; axis < 3; ++axis) l[axis] += dlambda[axis];
+      } else {
+        const double compensated = std::max(alpha_tilde, denominator);
+        if (!(compensated > 1e-300)) continue;
+        dlambda = -c / compensated;
+      }
+      for (std::uint32_t i = 0; i < element.vertex_count; ++i) {
+        const VertexIndex v = stencil[i];
+        const Vec3 correction = (s * a[i]) * dlambda;
+        if (w[v] == 0.0) {
+          held_impulse[v] += correction;
+        } else {
+          x[v] += w[v] * correction;
+        }
+      }
+    }
+  }
+}
+
+double BendingRigidity::energy(const std::vector<Vec3>& x, double rigidity) const {
+  double total = 0.0;
+  for (const RigidityElement& element : elements_) {
+    for (std::uint32_t k = 0; k < element.row_count; ++k) {
+      const double* a = coefficient_.data() + element.first_coefficient + k * element.vertex_count;
+      Vec3 c = Vec3::Zero();
+      for (std::uint32_t i = 0; i < element.vertex_count; ++i) c += a[i] * x[stencil_[element.first_vertex + i]];
+      total += 0.5 * rigidity * (scale_[element.first_row + k] * c).squaredNorm();
+    }
+  }
+  return total;
+}
+
+double BendingRigidity::numericalRatio(double rigidity, double h, const std::vector<double>& w) const {
+  double worst = 0.0;
+  for (const RigidityElement& element : elements_) {
+    for (std::uint32_t k = 0; k < element.row_count; ++k) {
+      const double* a = coefficient_.data() + element.first_coefficient + k * element.vertex_count;
+      double denominator = 0.0;
+      for (std::uint32_t i = 0; i < element.vertex_count; ++i) {
+        denominator += w[stencil_[element.first_vertex + i]] * a[i] * a[i];
+      }
+      const double s = scale_[element.first_row + k];
+      worst = std::max(worst, h * h * rigidity * denominator * s * s);
+    }
+  }
+  return worst;
+}
+
+}  // namespace sbd_cloth
