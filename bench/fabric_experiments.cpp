@@ -41,7 +41,7 @@ SolverOptions presetOptions(const MaterialPreset& material) {
   return options;
 }
 
-/// Substeps that keep the rigidity elements in their exact range (BendingRigidity::numericalRatio <= 0.5)
+/// Substeps that keep the rigidity in its exact range (BendingRigidity::numericalRatio <= 0.5)
 /// for the solver's current holds, at least `minimum`.
 int rigiditySubsteps(const ClothSolver& solver, double dt, int minimum) {
   std::vector<double> w(solver.masses().size());

@@ -9,7 +9,7 @@
 //                   [--json] [--hang corners|corner]
 //                   [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0]
 //                   [--tight-level 0] [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4]
-//                   [--obstacles]
+//                   [--obstacles] [--bending-rigidity 5e-6]
 // --obstacles runs every size twice, interleaved: without obstacles and pressed by 10 colliders (5 boxes, 5
 // capsules) plus a 20,000-triangle mesh sphere, and reports the share of the step the contact stage costs.
 //                   [--self-collision on|off|both]
@@ -54,6 +54,7 @@ struct BenchOptions {
   bool self_collision_on = false;  // --self-collision on or both
   bool self_collision_off = true;   // --self-collision off (the default, as the solver's) or both
   std::vector<int> threads = {1};
+  double bending_rigidity = -1.0;   // N m; < 0 = the solver's default (the cotton_shirting preset's), 0 = off
 };
 
 struct BenchResult {
@@ -80,7 +81,8 @@ struct BenchResult {
       "2]"
       " [--normalized] [--json] [--hang corners|corner]"
       " [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0] [--tight-level 0]"
-      " [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4] [--obstacles]\n"
+      " [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4] [--obstacles]"
+      " [--bending-rigidity 5e-6]\n"
       "  [--self-collision on|off|both] [--threads 1]\n",
       problem.c_str());
   std::exit(2);
@@ -165,6 +167,9 @@ BenchOptions parseArguments(int argc, char** argv) {
         options.threads.push_back(parseLevel("--threads", item.c_str()));  // 0 = all cores
       }
       if (options.threads.empty()) usage("--threads needs a value");
+    } else if (flag == "--bending-rigidity") {
+      const char* text = value();
+      options.bending_rigidity = std::string(text) == "0" ? 0.0 : parseNumber(flag, text);  // 0: off
     } else if (flag == "--normalized") {
       options.normalized = true;
     } else if (flag == "--self-collision") {
@@ -258,6 +263,7 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench, int threads, bo
   options.bending = bench.bending;
   options.self_collision.enabled = self_collision;
   options.threads = threads;
+  if (bench.bending_rigidity >= 0.0) options.bending_rigidity = bench.bending_rigidity;
   const sbd_cloth::ClothMesh mesh = sbd_cloth::makeGridMesh(grid);
   const auto build_start = std::chrono::steady_clock::now();
   sbd_cloth::ClothSolver solver(mesh, options);

@@ -57,19 +57,20 @@ solver:
 
 material:
   # Fabric preset setting the four values below from measurements (docs/materials.md): cotton_shirting, denim,
-  # knit_jersey, silk, polyester, wool_suiting or terry_towel. Keys given here override it. Default:
-  # cotton_shirting.
+  # knit_jersey, silk, polyester, wool_suiting or terry_towel. Keys given here override it: this file sets the
+  # four below to cotton_shirting's values, so remove them when choosing another preset here.
+  # Default: cotton_shirting.
   preset: cotton_shirting
-  # Mass per rest area, kg/m^2 (> 0). Default: the preset's (cotton_shirting 0.12). Fixed after start-up.
+  # Mass per rest area, kg/m^2 (> 0). Default: 0.12 (the cotton_shirting preset's). Fixed after start-up.
   areal_density: 0.12
   # Compliance of stretch along the material axes, m/N (>= 0): 4 / tensile stiffness in N/m (the constraint
-  # S_ii - 1 is twice the strain). Default: the preset's (cotton_shirting 0.004, 1 kN/m). Live-tunable.
+  # S_ii - 1 is twice the strain). Default: 0.004 (the cotton_shirting preset's, 1 kN/m). Live-tunable.
   stretch_compliance: 0.004
-  # Compliance of shear, m/N (>= 0): 1 / shear stiffness in N/m per rad. Default: the preset's (cotton_shirting
-  # 0.04, 25 N/m). Live-tunable.
+  # Compliance of shear, m/N (>= 0): 1 / shear stiffness in N/m per rad. Default: 0.04 (the
+  # cotton_shirting preset's, 25 N/m). Live-tunable.
   shear_compliance: 0.04
   # Flexural rigidity per unit width, N m (>= 0; G = W c^3, W the weight per area, c the bending length of the
-  # cantilever test). Default: the preset's (cotton_shirting 5e-6, c = 16 mm). Live-tunable.
+  # cantilever test). Default: 5e-6 (the cotton_shirting preset's, c = 16 mm). Live-tunable.
   bending_rigidity: 5.0e-6
   # SBD's normalised stretch constraint |f_i| - 1 instead of S_ii - 1 (bool, slower path). Default: false.
   normalize_stretch: false

@@ -169,30 +169,28 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const double* w,
                             Vec3* held_impulse) const {
   const double alpha_tilde = 1.0 / (rigidity * h * h);
   if (!lambda) {
-    // The compliant range: the compensated projection of every row is dlambda = -C / alpha~, i.e. the elastic
-    // force applied explicitly; summed over the rows that is the force -G K x. Applied vertex by vertex
-    // (Gauss-Seidel over vertices) when Gershgorin's bound says it is stable everywhere.
+    // One iteration per substep: the compensated projection of every row is dlambda = -C / alpha~, i.e. the
+    // elastic force applied explicitly; summed over the rows that is the force -G K x, applied vertex by vertex
+    // (Gauss-Seidel over vertices). Where Gershgorin's bound r_v = h^2 G w_v sum_j |K_vj| exceeds 1 the vertex's
+    // correction is divided by r_v, which keeps the sweep stable (the scaled iteration matrix has its spectrum
+    // in [0, 1]) at the price of a rigidity G / r_v there: numericalRatio() reports the worst r_v, and more
+    // substeps (r ~ h^2) restore the exact range. (The element projections this replaces became hard
+    // constraints beyond it, G r stiff, at 3-7 times the cost: measured on the 64 x 64 soak cloth at 30 Hz.)
     const double h2g = h * h * rigidity;
-    bool explicit_range = true;
-    for (std::size_t v = 0; v < row_sums_.size() && explicit_range; ++v) {
-      explicit_range = h2g * w[v] * row_sums_[v] <= 1.0;
-    }
-    if (explicit_range) {
-      for (std::size_t v = 0; v + 1 < matrix_offsets_.size(); ++v) {
-        if (matrix_offsets_[v] == matrix_offsets_[v + 1]) continue;
-        Vec3 kx = Vec3::Zero();
-        for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) {
-          kx += matrix_values_[e] * x[matrix_columns_[e]];
-        }
-        const Vec3 correction = -h2g * kx;  // h^2 times the elastic force on v
-        if (w[v] == 0.0) {
-          held_impulse[v] += correction;
-        } else {
-          x[v] += w[v] * correction;
-        }
+    for (std::size_t v = 0; v + 1 < matrix_offsets_.size(); ++v) {
+      if (matrix_offsets_[v] == matrix_offsets_[v + 1]) continue;
+      Vec3 kx = Vec3::Zero();
+      for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) {
+        kx += matrix_values_[e] * x[matrix_columns_[e]];
       }
-      return;
+      const Vec3 correction = -h2g * kx;  // h^2 times the elastic force on v
+      if (w[v] == 0.0) {
+        held_impulse[v] += correction;
+      } else {
+        x[v] += (w[v] / std::max(1.0, h2g * w[v] * row_sums_[v])) * correction;
+      }
     }
+    return;
   }
   for (const RigidityElement& element : elements_) {
     const VertexIndex* stencil = stencil_.data() + element.first_vertex;
@@ -207,17 +205,10 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const double* w,
       }
       c *= s;
       denominator *= s * s;
-      Vec3 dlambda;
-      if (lambda) {
-        double* l = lambda + 3 * (element.first_row + k);
-        if (!(denominator + alpha_tilde > 0.0)) continue;
-        dlambda = (-c - alpha_tilde * Vec3(l[0], l[1], l[2])) / (denominator + alpha_tilde);
-        for (int axis = 0; axis < 3; ++axis) l[axis] += dlambda[axis];
-      } else {
-        const double compensated = std::max(alpha_tilde, denominator);
-        if (!(compensated > 1e-300)) continue;
-        dlambda = -c / compensated;
-      }
+      double* l = lambda + 3 * (element.first_row + k);
+      if (!(denominator + alpha_tilde > 0.0)) continue;
+      const Vec3 dlambda = (-c - alpha_tilde * Vec3(l[0], l[1], l[2])) / (denominator + alpha_tilde);
+      for (int axis = 0; axis < 3; ++axis) l[axis] += dlambda[axis];
       for (std::uint32_t i = 0; i < element.vertex_count; ++i) {
         const VertexIndex v = stencil[i];
         const Vec3 correction = (s * a[i]) * dlambda;
@@ -246,17 +237,7 @@ double BendingRigidity::energy(const std::vector<Vec3>& x, double rigidity) cons
 
 double BendingRigidity::numericalRatio(double rigidity, double h, const std::vector<double>& w) const {
   double worst = 0.0;
-  for (const RigidityElement& element : elements_) {
-    for (std::uint32_t k = 0; k < element.row_count; ++k) {
-      const double* a = coefficient_.data() + element.first_coefficient + k * element.vertex_count;
-      double denominator = 0.0;
-      for (std::uint32_t i = 0; i < element.vertex_count; ++i) {
-        denominator += w[stencil_[element.first_vertex + i]] * a[i] * a[i];
-      }
-      const double s = scale_[element.first_row + k];
-      worst = std::max(worst, h * h * rigidity * denominator * s * s);
-    }
-  }
+  for (std::size_t v = 0; v < row_sums_.size(); ++v) worst = std::max(worst, h * h * rigidity * w[v] * row_sums_[v]);
   return worst;
 }
 

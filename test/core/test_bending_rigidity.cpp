@@ -165,7 +165,7 @@ double clampedStripDrop(int n) {
   options.deformation_damping = 0.0;
   const double omega = 3.516 * std::sqrt(rigidity / (density * std::pow(length, 4)));
   options.air_drag = 2.0 * omega;
-  options.substeps = 20 * n * n / 12;  // keeps BendingRigidity::numericalRatio below 1 (h ~ l^2)
+  options.substeps = 4 * n * n;  // keeps BendingRigidity::numericalRatio below 1 (h ~ l^2)
   ClothSolver solver(strip, options);
   for (int j = 0; j < grid.ny; ++j) {
     for (int i = 0; i < 3; ++i) solver.pin(j * grid.nx + i);

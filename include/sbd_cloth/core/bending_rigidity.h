@@ -56,26 +56,21 @@ class BendingRigidity {
   /// Vector constraints in all (3 per element plus the fit residuals).
   std::size_t rows() const { return scale_.size(); }
 
-  /// One XPBD sweep over the elements for rigidity G (N m, > 0) at substep h (s).
-  /// With `lambda` null (one iteration per substep, lambda reset every substep) the element uses the
-  /// compliance alpha~ = max(1/(G h^2), sum_i w_i |grad_i C|^2) instead of XPBD's 1/(G h^2) + sum_i w_i
-  /// |grad_i C|^2: with lambda reset, plain XPBD settles where the constraint force is C / (1/G + h^2 sum w
-  /// |grad C|^2), softer than G by a term that grows as 1/l^4 with the resolution; the compensated form settles
-  /// at C G exactly while h^2 G sum w |grad C|^2 <= 1 and is a hard constraint beyond (then softer than G:
-  /// more substeps are needed; numericalRatio() reports how far). With `lambda` (9 per element, iterations >
-  /// 1), standard XPBD, exact at convergence.
-  /// Where h^2 G w_i sum_j |K_ij| <= 1 for every free vertex (Gershgorin's bound on the explicit sweep's
-  /// stability; the usual case, e.g. the node's default cloth), the sweep applies the elastic force
-  /// h^2 w_i G sum_j K_ij x_j vertex by vertex from the assembled matrix, which the compensated element
-  /// projections reduce to in that range, at a fraction of their cost.
+  /// One sweep for rigidity G (N m, > 0) at substep h (s).
+  /// With `lambda` null (one iteration per substep, the solver's default) the elastic force -G K x of the
+  /// assembled matrix is applied vertex by vertex, h^2 w_v G (K x)_v (what XPBD's projections of the elements
+  /// reduce to in the compliant range, at a fraction of their cost), divided by r_v = h^2 G w_v sum_j |K_vj|
+  /// where r_v > 1 (Gershgorin's bound: stable, but the rigidity there is G / r_v; numericalRatio() reports the
+  /// worst r_v, and r ~ h^2, so more substeps restore the exact range). With `lambda` (3 per row,
+  /// iterations > 1), standard XPBD over the elements, exact at convergence.
   void solve(double rigidity, double h, Vec3* x, const double* inverse_masses, double* lambda,
              Vec3* held_impulse) const;
 
   /// Energy G/2 sum |C|^2 of positions x, J (for tests and experiments).
   double energy(const std::vector<Vec3>& x, double rigidity) const;
 
-  /// max over elements of h^2 G sum_i w_i |grad_i C|^2 for the given inverse masses: <= 1 means the solve
-  /// gives the rigidity exactly at equilibrium; above, the element acts as a hard constraint.
+  /// max over free vertices of r_v = h^2 G w_v sum_j |K_vj| for the given inverse masses: <= 1 means the
+  /// one-iteration solve applies the rigidity exactly; above, the vertex gets G / r_v.
   double numericalRatio(double rigidity, double h, const std::vector<double>& inverse_masses) const;
 
  private:
