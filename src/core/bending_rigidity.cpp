@@ -185,7 +185,14 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const double* w,
       }
       const Vec3 correction = -h2g * kx;  // h^2 times the elastic force on v
       if (w[v] == 0.0) {
-        held_impulse[v] += correction;
+        // The holder's reaction, divided like the free vertices' moves around it (by the largest r_j of its
+        // row), so that at equilibrium it is the reaction of the rigidity they actually get (G / r).
+        double divisor = 1.0;
+        for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) {
+          const VertexIndex j = matrix_columns_[e];
+          divisor = std::max(divisor, h2g * w[j] * row_sums_[j]);
+        }
+        held_impulse[v] += correction / divisor;
       } else {
         x[v] += (w[v] / std::max(1.0, h2g * w[v] * row_sums_[v])) * correction;
       }
