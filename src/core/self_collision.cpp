@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -249,15 +251,16 @@ SelfCollision::SelfCollision(const std::vector<Triangle>& triangles, const MeshT
                                 std::to_string(thickness));
   }
   buildRestFilter();
+  buildHierarchy();
 }
 
 // FleX's rule (Macklin et al. 2014, section 7.1): pairs closer than the contact distance in the rest shape
 // never collide, so a flat or gently curved cloth does not push itself apart, and the contacts that remain are
 // between parts that are far apart along the cloth (layers). Here with vertex-triangle and edge-edge rest
 // distances; a primitive's own triangles and edges are at distance 0 and therefore always excluded. The
-// radius is 1.5 thicknesses rather than one: above the thickness plus two slack floors (findCandidates), so
-// that a cloth in its rest shape has no candidate pairs at all, and still below a regular grid's spacing
-// (about 1.75 thicknesses at the default), so that every pair of vertices one quad apart keeps colliding.
+// radius is 1.5 thicknesses rather than one: the thickness plus two slacks (findCandidates), so that a cloth
+// in its rest shape has no candidate pairs at all, and still below a regular grid's spacing (about 1.75
+// thicknesses at the default), so that every pair of vertices one quad apart keeps colliding.
 void SelfCollision::buildRestFilter() {
   const double radius = kRestFilterRadius * thickness_;
   std::vector<Box> vertex_boxes(rest_positions_.size()), triangle_boxes(triangles_.size()),
@@ -293,6 +296,7 @@ void SelfCollision::buildRestFilter() {
   for (std::size_t v = 0; v < rest_positions_.size(); ++v)
     near_triangle_offsets_[v + 1] += near_triangle_offsets_[v];
 
+  // Both orders of each edge pair, so that either edge's list can be searched.
   pairs.clear();
   finder.find(edge_boxes, edge_boxes, true, [&](std::size_t e, std::size_t f) {
     double s, u;
@@ -300,6 +304,7 @@ void SelfCollision::buildRestFilter() {
     if (closestPointsOfSegments(rest_positions_[a.a], rest_positions_[a.b], rest_positions_[b.a],
                                 rest_positions_[b.b], &s, &u) < radius * radius) {
       pairs.push_back(pairKey(e, f));
+      pairs.push_back(pairKey(f, e));
     }
   });
   std::sort(pairs.begin(), pairs.end());
@@ -310,12 +315,126 @@ void SelfCollision::buildRestFilter() {
     near_edges_.push_back(secondOf(key));
   }
   for (std::size_t e = 0; e < edges_.size(); ++e) near_edge_offsets_[e + 1] += near_edge_offsets_[e];
-  mark_.assign(std::max(triangles_.size(), edges_.size()), 0);
+}
+
+// The hierarchy: median splits of the rest centroids along their longest extent (a rest-space BVH, refitted
+// rather than rebuilt as the cloth moves; its leaves stay compact patches of the cloth). Each vertex and
+// edge is owned by the leaf of the first ordered triangle that holds it.
+void SelfCollision::buildHierarchy() {
+  const std::size_t count = triangles_.size();
+  std::vector<Vec3> centroids(count);
+  for (std::size_t t = 0; t < count; ++t) {
+    centroids[t] = (rest_positions_[triangles_[t][0]] + rest_positions_[triangles_[t][1]] +
+                    rest_positions_[triangles_[t][2]]) / 3.0;
+  }
+  ordered_triangles_.resize(count);
+  for (std::size_t t = 0; t < count; ++t) ordered_triangles_[t] = static_cast<int>(t);
+  nodes_.clear();
+  if (count == 0) return;
+  nodes_.reserve(2 * (count / kLeafTriangles + 1));
+  buildNode(0, static_cast<int>(count), centroids);
+
+  // Ownership, leaf by leaf in preorder (which is also the order of the triangle ranges).
+  std::vector<int> vertex_owner(rest_positions_.size(), -1), edge_owner(edges_.size(), -1);
+  auto edgeIndex = [this](VertexIndex a, VertexIndex b) {
+    if (a > b) std::swap(a, b);
+    const auto it = std::lower_bound(edges_.begin(), edges_.end(), Edge{a, b}, [](const Edge& x, const Edge& y) {
+      return x.a < y.a || (x.a == y.a && x.b < y.b);
+    });
+    return it != edges_.end() && it->a == a && it->b == b ? static_cast<int>(it - edges_.begin()) : -1;
+  };
+  owned_vertices_.clear();
+  owned_edges_.clear();
+  for (std::size_t n = 0; n < nodes_.size(); ++n) {
+    Node& node = nodes_[n];
+    if (node.left >= 0) continue;
+    node.vertex_begin = static_cast<int>(owned_vertices_.size());
+    node.edge_begin = static_cast<int>(owned_edges_.size());
+    for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
+      const Triangle& tri = triangles_[ordered_triangles_[k]];
+      for (int c = 0; c < 3; ++c) {
+        if (vertex_owner[tri[c]] < 0) {
+          vertex_owner[tri[c]] = static_cast<int>(n);
+          owned_vertices_.push_back(tri[c]);
+        }
+        const int e = edgeIndex(tri[c], tri[(c + 1) % 3]);
+        if (e >= 0 && edge_owner[e] < 0) {
+          edge_owner[e] = static_cast<int>(n);
+          owned_edges_.push_back(e);
+        }
+      }
+    }
+    node.vertex_end = static_cast<int>(owned_vertices_.size());
+    node.edge_end = static_cast<int>(owned_edges_.size());
+  }
+
+  // Connectivity of each node's triangles (union-find over shared vertices), and each triangle's tilt bound.
+  std::vector<int> parent(count), first_triangle_of_vertex(rest_positions_.size(), -1);
+  std::function<int(int)> root = [&](int t) { return parent[t] == t ? t : parent[t] = root(parent[t]); };
+  for (Node& node : nodes_) {
+    for (int k = node.triangle_begin; k < node.triangle_end; ++k) parent[k] = k;
+    for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
+      for (VertexIndex v : triangles_[ordered_triangles_[k]]) {
+        int& first = first_triangle_of_vertex[v];
+        if (first >= node.triangle_begin && first < node.triangle_end) {
+          parent[root(k)] = root(first);
+        } else {
+          first = k;
+        }
+      }
+    }
+    int roots = 0;
+    for (int k = node.triangle_begin; k < node.triangle_end; ++k) roots += root(k) == k ? 1 : 0;
+    node.connected = roots == 1;
+    for (int k = node.triangle_begin; k < node.triangle_end; ++k)
+      for (VertexIndex v : triangles_[ordered_triangles_[k]]) first_triangle_of_vertex[v] = -1;
+  }
+  updateTilts();
+}
+
+int SelfCollision::buildNode(int begin, int end, const std::vector<Vec3>& centroids) {
+  const int index = static_cast<int>(nodes_.size());
+  nodes_.emplace_back();
+  nodes_[index].triangle_begin = begin;
+  nodes_[index].triangle_end = end;
+  if (end - begin <= kLeafTriangles) return index;
+  Vec3 lo = centroids[ordered_triangles_[begin]], hi = lo;
+  for (int k = begin + 1; k < end; ++k) {
+    lo = lo.cwiseMin(centroids[ordered_triangles_[k]]);
+    hi = hi.cwiseMax(centroids[ordered_triangles_[k]]);
+  }
+  int axis = 0;
+  (hi - lo).maxCoeff(&axis);
+  const int middle = begin + (end - begin) / 2;
+  std::nth_element(ordered_triangles_.begin() + begin, ordered_triangles_.begin() + middle,
+                   ordered_triangles_.begin() + end,
+                   [&](int a, int b) { return centroids[a][axis] < centroids[b][axis]; });
+  const int left = buildNode(begin, middle, centroids);
+  const int right = buildNode(middle, end, centroids);
+  nodes_[index].left = left;
+  nodes_[index].right = right;
+  return index;
+}
+
+// How far the slack can tilt a triangle's normal: each vertex may be up to the slack off its predicted path, so
+// relative to the opposite edge a vertex moves at most two slacks, over the triangle's smallest altitude.
+void SelfCollision::updateTilts() {
+  slack_ = kSlackFloor * thickness_;
+  triangle_tilt_.resize(triangles_.size());
+  for (std::size_t t = 0; t < triangles_.size(); ++t) {
+    const Vec3 &a = rest_positions_[triangles_[t][0]], &b = rest_positions_[triangles_[t][1]],
+               &c = rest_positions_[triangles_[t][2]];
+    const double twice_area = (b - a).cross(c - a).norm();
+    const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+    const double altitude = longest > 0.0 ? twice_area / longest : 0.0;
+    triangle_tilt_[t] = altitude > 2.0 * slack_ ? std::asin(2.0 * slack_ / altitude) : M_PI;
+  }
 }
 
 void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities,
                               const std::vector<double>& inverse_masses, const Vec3& gravity, double dt,
                               double thickness) {
+  bool rebuild = false;
   if (thickness != thickness_) {
     if (!(thickness > 0.0 && std::isfinite(thickness))) {
       throw std::invalid_argument("self-collision thickness must be a finite number > 0, got " +
@@ -323,6 +442,8 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
     }
     thickness_ = thickness;
     buildRestFilter();
+    updateTilts();
+    rebuild = true;
   }
   const std::size_t n = positions.size();
   // Each vertex's acceleration over the previous step predicts its path through this one (gravity alone at
@@ -335,130 +456,343 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
     }
   }
   last_dt_ = dt;
-  slack_.resize(n, 0.0);
-  next_slack_.resize(n);
   for (std::size_t v = 0; v < n; ++v) {
     // The acceleration of the last step, unless it was an impact (more than 3 g away from the free fall):
-    // a vertex stopped by the floor does not keep decelerating. The slack is a fixed fraction of the
-    // thickness: a large one would make every box, and the grid's cells, large.
+    // a vertex stopped by the floor does not keep decelerating.
     const Vec3 fall = inverse_masses[v] > 0.0 ? gravity : Vec3::Zero();
     const Vec3 acceleration = (velocities[v] - last_velocity_[v]) / dt;
     step_acceleration_[v] = (acceleration - fall).norm() <= 3.0 * gravity.norm() ? acceleration : fall;
-    next_slack_[v] = kSlackFloor * thickness_;
   }
   last_velocity_ = velocities;
   step_start_ += last_step_;
   last_step_ = dt;
-  // The last build predicted kHorizonSteps steps ahead: its candidates hold for this step too while every vertex is
-  // still within its slack of the path predicted then.
-  const bool reuse = builds_ > 0 && origin_.size() == n && horizon_end_ >= step_start_ + dt * (1.0 - 1e-9) &&
-                     !leftPrediction(positions, step_start_);
-  if (!reuse) {
-    slack_ = next_slack_;
-    findCandidates(positions, velocities, step_acceleration_, step_start_, kHorizonSteps * dt);
+  // The last build predicted kHorizonSteps steps ahead: its candidates hold for this step too while every
+  // vertex is still within the slack of the path predicted then.
+  if (!rebuild && builds_ > 0 && origin_.size() == n && horizon_end_ >= step_start_ + dt * (1.0 - 1e-9)) {
+    findLeftVertices(positions, step_start_);
+    if (left_.empty()) return;
+    if (left_.size() * 4 <= n) {
+      findCandidates(positions, velocities, step_start_, left_);
+      return;
+    }
+  }
+  horizon_end_ = step_start_ + kHorizonSteps * dt;
+  left_.clear();
+  findCandidates(positions, velocities, step_start_, left_);
+}
+
+void SelfCollision::findLeftVertices(const std::vector<Vec3>& positions, double time) {
+  left_.clear();
+  const double limit = slack_ * slack_;
+  for (std::size_t v = 0; v < positions.size(); ++v) {
+    if ((positions[v] - predicted(static_cast<int>(v), time)).squaredNorm() > limit)
+      left_.push_back(static_cast<int>(v));
   }
 }
 
-// The broad phase. Each vertex is predicted to move along x(tau) = x + v tau (+ g tau^2 / 2 if free) over
-// the rest of the step, and solve() checks at every substep that it stays within its slack of that path (else
-// it predicts again from there). A pair's distance at any substep is then at least its distance now, minus
-// the largest predicted relative displacement of its vertices, minus their slacks: the pairs for which that
-// bound is below the thickness are the candidates, found among the overlapping boxes of the predicted paths
-// and then by their exact distance now. Relative rather than absolute motion, so that a cloth falling or
-// carried as a whole has no more candidates than one at rest.
+// The broad phase. Each vertex is predicted to move along x(tau) = x + v tau + a tau^2 / 2 (a: the step's
+// acceleration) to the horizon's end, and every substep checks that it stays within the slack of that path
+// (else it is predicted again from there, alone: a local re-find). A pair's distance at any time in the
+// horizon is then at least its distance now, minus the largest predicted relative displacement of its
+// vertices, minus two slacks: the pairs for which that bound is below the thickness are the candidates.
+// Relative rather than absolute motion, so that a cloth falling or carried as a whole has no more
+// candidates than one at rest. The pairs to test come from a traversal of the rest-built hierarchy, refitted
+// over the boxes of the paths, that skips every flat connected node (refit(), selfPairs()).
 void SelfCollision::findCandidates(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities,
-                                   const std::vector<Vec3>& accelerations, double start_time, double duration) {
+                                   double start_time, const std::vector<int>& vertices) {
   ++builds_;
   const std::size_t n = positions.size();
-  origin_ = positions;
-  origin_time_ = start_time;
-  horizon_end_ = start_time + duration;
-  velocity_ = velocities;
-  acceleration_ = accelerations;
-  std::vector<Box> vertex_boxes(n);
-  const double half = 0.5 * thickness_;
-  for (std::size_t v = 0; v < n; ++v) {
-    const Vec3 end = positions[v] + duration * velocities[v] + (0.5 * duration * duration) * acceleration_[v];
-    const double margin = slack_[v] + half;
-    vertex_boxes[v] = {positions[v].cwiseMin(end).array() - margin, positions[v].cwiseMax(end).array() + margin};
+  local_ = !vertices.empty();
+  if (!local_) {
+    origin_time_ = start_time;
+    origin_.resize(n);
+    velocity_.resize(n);
+    acceleration_.resize(n);
+    box_lo_.resize(n);
+    box_hi_.resize(n);
+    end_positions_.resize(n);
+    is_left_.assign(n, 0);
   }
-  std::vector<Box> triangle_boxes(triangles_.size()), edge_boxes(edges_.size());
-  for (std::size_t t = 0; t < triangles_.size(); ++t) {
-    const Triangle& tri = triangles_[t];
-    triangle_boxes[t] = {vertex_boxes[tri[0]].min.cwiseMin(vertex_boxes[tri[1]].min).cwiseMin(vertex_boxes[tri[2]].min),
-                         vertex_boxes[tri[0]].max.cwiseMax(vertex_boxes[tri[1]].max).cwiseMax(vertex_boxes[tri[2]].max)};
-  }
-  for (std::size_t e = 0; e < edges_.size(); ++e) {
-    const Edge& edge = edges_[e];
-    edge_boxes[e] = {vertex_boxes[edge.a].min.cwiseMin(vertex_boxes[edge.b].min),
-                     vertex_boxes[edge.a].max.cwiseMax(vertex_boxes[edge.b].max)};
-  }
-  // Largest predicted relative displacement of two vertices over the duration, and the pair's bound.
-  auto relative = [&](int a, int b) {
-    return (velocities[a] - velocities[b]).norm() * duration +
-           0.5 * (acceleration_[a] - acceleration_[b]).norm() * duration * duration + slack_[a] + slack_[b];
-  };
-  const std::vector<Vec3>& x = positions;
-  detail::BoxPairFinder finder;
-  // Pairs arrive grouped by their first index, ascending: the rest filter of that primitive is marked once.
-  int marked = -1;
-  auto mark = [this](const std::vector<int>& offsets, const std::vector<int>& list, int primitive, char value) {
-    for (int k = offsets[primitive]; k < offsets[primitive + 1]; ++k) mark_[list[k]] = value;
-  };
-  vertex_triangle_.clear();
-  finder.find(vertex_boxes, triangle_boxes, false, [&](std::size_t v, std::size_t t) {
-    if (static_cast<int>(v) != marked) {
-      if (marked >= 0) mark(near_triangle_offsets_, near_triangles_, marked, 0);
-      marked = static_cast<int>(v);
-      mark(near_triangle_offsets_, near_triangles_, marked, 1);
+  const double duration = horizon_end_ - start_time;
+  const double offset = start_time - origin_time_;
+  const double max_path = kMaxPathEdges * mean_edge_;
+  const double margin = slack_ + 0.5 * thickness_;
+  auto predict = [&](std::size_t v) {
+    Vec3 velocity = velocities[v], acceleration = step_acceleration_[v];
+    // A path longer than max_path is shortened to it: the vertex will leave it and be found again.
+    const double length = velocity.norm() * duration + 0.5 * acceleration.norm() * duration * duration;
+    if (length > max_path) {
+      velocity *= max_path / length;
+      acceleration *= max_path / length;
     }
-    if (mark_[t]) return;
-    const Triangle& tri = triangles_[t];
-    const int p = static_cast<int>(v);
-    const double reach = thickness_ + std::max({relative(p, tri[0]), relative(p, tri[1]), relative(p, tri[2])});
-    if (pointTriangleDistance(x[p], x[tri[0]], x[tri[1]], x[tri[2]]) < reach) vertex_triangle_.push_back(pairKey(v, t));
-  });
-  if (marked >= 0) mark(near_triangle_offsets_, near_triangles_, marked, 0);
-  marked = -1;
-  edge_edge_.clear();
-  // Edge pairs e < f: the filter lists of e hold every rest-near f > e (built with the same order).
-  finder.find(edge_boxes, edge_boxes, true, [&](std::size_t e, std::size_t f) {
-    if (static_cast<int>(e) != marked) {
-      if (marked >= 0) mark(near_edge_offsets_, near_edges_, marked, 0);
-      marked = static_cast<int>(e);
-      mark(near_edge_offsets_, near_edges_, marked, 1);
+    // Expressed from the common origin time (local re-finds start later).
+    const Vec3 w = velocity - offset * acceleration;
+    velocity_[v] = w;
+    acceleration_[v] = acceleration;
+    origin_[v] = positions[v] - offset * w - (0.5 * offset * offset) * acceleration;
+    const Vec3 end = positions[v] + duration * velocity + (0.5 * duration * duration) * acceleration;
+    end_positions_[v] = end;
+    box_lo_[v] = positions[v].cwiseMin(end).array() - margin;
+    box_hi_[v] = positions[v].cwiseMax(end).array() + margin;
+  };
+  if (local_) {
+    for (int v : vertices) {
+      is_left_[v] = 1;
+      predict(static_cast<std::size_t>(v));
     }
-    if (mark_[f]) return;
-    const Edge &a = edges_[e], &b = edges_[f];
-    const double reach = thickness_ + std::max({relative(a.a, b.a), relative(a.a, b.b), relative(a.b, b.a),
-                                                relative(a.b, b.b)});
-    double s, u;
-    if (closestPointsOfSegments(x[a.a], x[a.b], x[b.a], x[b.b], &s, &u) < reach * reach)
-      edge_edge_.push_back(pairKey(e, f));
-  });
-  if (marked >= 0) mark(near_edge_offsets_, near_edges_, marked, 0);
+    // The old candidates of the vertices that left are found again below with their new paths.
+    auto involves = [this](std::uint64_t key, bool edges) {
+      if (edges) {
+        const Edge &e = edges_[firstOf(key)], &f = edges_[secondOf(key)];
+        return is_left_[e.a] || is_left_[e.b] || is_left_[f.a] || is_left_[f.b];
+      }
+      const Triangle& tri = triangles_[secondOf(key)];
+      return is_left_[firstOf(key)] || is_left_[tri[0]] || is_left_[tri[1]] || is_left_[tri[2]];
+    };
+    vertex_triangle_.erase(std::remove_if(vertex_triangle_.begin(), vertex_triangle_.end(),
+                                          [&](std::uint64_t key) { return involves(key, false); }),
+                           vertex_triangle_.end());
+    edge_edge_.erase(std::remove_if(edge_edge_.begin(), edge_edge_.end(),
+                                    [&](std::uint64_t key) { return involves(key, true); }),
+                     edge_edge_.end());
+  } else {
+    for (std::size_t v = 0; v < n; ++v) predict(v);
+    vertex_triangle_.clear();
+    edge_edge_.clear();
+  }
+  if (nodes_.empty()) return;
+  refit();
+  selfPairs(0);
+  if (local_) {
+    for (int v : vertices) is_left_[v] = 0;
+    local_ = false;
+  }
 }
 
-bool SelfCollision::leftPrediction(const std::vector<Vec3>& positions, double time) const {
-  const double tau = time - origin_time_;
-  for (std::size_t v = 0; v < positions.size(); ++v) {
-    const Vec3 predicted = origin_[v] + tau * velocity_[v] + (0.5 * tau * tau) * acceleration_[v];
-    if ((positions[v] - predicted).squaredNorm() > slack_[v] * slack_[v]) return true;
+namespace {
+
+// Normal cones (Provot 1997, "Collision and self-collision handling in cloth model dedicated to design
+// garments"; Volino and Magnenat-Thalmann 1994): the smallest cone holding two cones, conservatively.
+void mergeCones(const Vec3& axis_a, double angle_a, const Vec3& axis_b, double angle_b, Vec3* axis,
+                double* angle) {
+  if (angle_a >= M_PI || angle_b >= M_PI) {
+    *axis = axis_a;
+    *angle = M_PI;
+    return;
   }
-  return false;
+  const double between = std::acos(std::clamp(axis_a.dot(axis_b), -1.0, 1.0));
+  if (between + angle_b <= angle_a) {
+    *axis = axis_a;
+    *angle = angle_a;
+    return;
+  }
+  if (between + angle_a <= angle_b) {
+    *axis = axis_b;
+    *angle = angle_b;
+    return;
+  }
+  const double merged = 0.5 * (between + angle_a + angle_b);
+  if (merged >= M_PI || !(std::sin(between) > 1e-9)) {
+    *axis = axis_a;
+    *angle = M_PI;
+    return;
+  }
+  // Turn axis_a towards axis_b by merged - angle_a (spherical interpolation).
+  const double turn = merged - angle_a;
+  *axis = (std::sin(between - turn) * axis_a + std::sin(turn) * axis_b) / std::sin(between);
+  axis->normalize();
+  *angle = merged;
+}
+
+}  // namespace
+
+// Bottom-up: a leaf's box holds its triangles' vertex boxes, and its cone the normals of its triangles both
+// now and at the horizon's end (the path between is close to straight over two steps), each widened by the
+// tilt the slack allows.
+void SelfCollision::refit() {
+  for (int index = static_cast<int>(nodes_.size()) - 1; index >= 0; --index) {
+    Node& node = nodes_[index];
+    node.dirty = false;
+    if (node.left >= 0) {
+      const Node &a = nodes_[node.left], &b = nodes_[node.right];
+      node.lo = a.lo.cwiseMin(b.lo);
+      node.hi = a.hi.cwiseMax(b.hi);
+      node.dirty = a.dirty || b.dirty;
+      if (!local_ || node.dirty) mergeCones(a.axis, a.angle, b.axis, b.angle, &node.axis, &node.angle);
+      continue;
+    }
+    node.lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+    node.hi = -node.lo;
+    for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
+      for (VertexIndex v : triangles_[ordered_triangles_[k]]) {
+        node.lo = node.lo.cwiseMin(box_lo_[v]);
+        node.hi = node.hi.cwiseMax(box_hi_[v]);
+        if (local_ && is_left_[v]) node.dirty = true;
+      }
+    }
+    if (local_ && !node.dirty) continue;  // a local re-find keeps the cones of the leaves it did not touch
+    Vec3 normals[2 * kLeafTriangles];
+    double tilt = 0.0;
+    int count = 0;
+    Vec3 sum = Vec3::Zero();
+    bool degenerate = false;
+    for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
+      const int t = ordered_triangles_[k];
+      const Triangle& tri = triangles_[t];
+      tilt = std::max(tilt, triangle_tilt_[t]);
+      const Vec3 a = predicted(tri[0], step_start_), b = predicted(tri[1], step_start_),
+                 c = predicted(tri[2], step_start_);
+      const Vec3 now = (b - a).cross(c - a);
+      const Vec3 later = (end_positions_[tri[1]] - end_positions_[tri[0]])
+                             .cross(end_positions_[tri[2]] - end_positions_[tri[0]]);
+      const double now_norm = now.norm(), later_norm = later.norm();
+      if (!(now_norm > 0.0 && later_norm > 0.0)) {
+        degenerate = true;
+        continue;
+      }
+      normals[count++] = now / now_norm;
+      normals[count++] = later / later_norm;
+      sum += normals[count - 2] + normals[count - 1];
+    }
+    const double sum_norm = sum.norm();
+    if (degenerate || !(sum_norm > 0.0) || tilt >= M_PI) {
+      node.angle = M_PI;
+      continue;
+    }
+    node.axis = sum / sum_norm;
+    double cosine = 1.0;
+    for (int k = 0; k < count; ++k) cosine = std::min(cosine, normals[k].dot(node.axis));
+    node.angle = std::min(M_PI, std::acos(std::clamp(cosine, -1.0, 1.0)) + tilt);
+  }
+}
+
+// Self-collision culling by normal cones: a connected patch whose normals all lie within kFlatConeAngle of one
+// axis is a height field over the plane across that axis, and two of its points within the thickness of each
+// other are then joined on the surface by a path no longer than thickness / cos(angle) (1.31 thicknesses at
+// 40 degrees), which is within the rest filter's 1.5 thicknesses while the cloth is stretched no more than
+// that ratio allows: it has no pair to collide. So a flat or gently curved cloth costs the refit alone.
+void SelfCollision::selfPairs(int index) {
+  const Node& node = nodes_[index];
+  if (local_ && !node.dirty) return;
+  if (node.connected && node.angle <= kFlatConeAngle) return;
+  if (node.left < 0) {
+    leafPairs(index, index);
+    return;
+  }
+  selfPairs(node.left);
+  selfPairs(node.right);
+  nodePairs(node.left, node.right);
+}
+
+void SelfCollision::nodePairs(int a, int b) {
+  const Node &x = nodes_[a], &y = nodes_[b];
+  if (local_ && !x.dirty && !y.dirty) return;
+  if ((x.lo.array() > y.hi.array()).any() || (y.lo.array() > x.hi.array()).any()) return;
+  const bool x_leaf = x.left < 0, y_leaf = y.left < 0;
+  if (x_leaf && y_leaf) {
+    leafPairs(a, b);
+  } else if (y_leaf || (!x_leaf && x.triangle_end - x.triangle_begin >= y.triangle_end - y.triangle_begin)) {
+    nodePairs(x.left, b);
+    nodePairs(x.right, b);
+  } else {
+    nodePairs(a, y.left);
+    nodePairs(a, y.right);
+  }
+}
+
+// Every vertex owned by one leaf against every triangle of the other (both ways), and every edge owned by one
+// against every edge owned by the other; within one leaf, its own vertices against its triangles and its edge
+// pairs once.
+void SelfCollision::leafPairs(int a, int b) {
+  const Node &x = nodes_[a], &y = nodes_[b];
+  auto vertices_against = [this](const Node& owner, const Node& other) {
+    for (int i = owner.vertex_begin; i < owner.vertex_end; ++i) {
+      const int v = owned_vertices_[i];
+      for (int k = other.triangle_begin; k < other.triangle_end; ++k) emitVertexTriangle(v, ordered_triangles_[k]);
+    }
+  };
+  vertices_against(x, y);
+  if (a != b) vertices_against(y, x);
+  for (int i = x.edge_begin; i < x.edge_end; ++i) {
+    for (int j = (a == b ? i + 1 : y.edge_begin); j < y.edge_end; ++j) {
+      const int e = owned_edges_[i], f = owned_edges_[j];
+      emitEdgeEdge(std::min(e, f), std::max(e, f));
+    }
+  }
+}
+
+void SelfCollision::emitVertexTriangle(int v, int t) {
+  const Triangle& tri = triangles_[t];
+  if (local_ && !(is_left_[v] || is_left_[tri[0]] || is_left_[tri[1]] || is_left_[tri[2]])) return;
+  if (tri[0] == v || tri[1] == v || tri[2] == v) return;
+  const Vec3 lo = box_lo_[tri[0]].cwiseMin(box_lo_[tri[1]]).cwiseMin(box_lo_[tri[2]]);
+  const Vec3 hi = box_hi_[tri[0]].cwiseMax(box_hi_[tri[1]]).cwiseMax(box_hi_[tri[2]]);
+  if ((box_lo_[v].array() > hi.array()).any() || (lo.array() > box_hi_[v].array()).any()) return;
+  if (std::binary_search(near_triangles_.begin() + near_triangle_offsets_[v],
+                         near_triangles_.begin() + near_triangle_offsets_[v + 1], t)) {
+    return;
+  }
+  // The pair's distance now (on the paths, at their common time) against the thickness plus the largest
+  // predicted relative displacement within the horizon and two slacks.
+  const double from = step_start_ - origin_time_, to = horizon_end_ - origin_time_;
+  auto relative = [&](int p, int q) {
+    const Vec3 dv = velocity_[p] - velocity_[q], da = acceleration_[p] - acceleration_[q];
+    // The displacement from `from` to any time up to `to`: |dv (t - from) + da (t^2 - from^2) / 2|.
+    return (dv + da * from).norm() * (to - from) + 0.5 * da.norm() * (to - from) * (to - from);
+  };
+  const double reach = thickness_ + 2.0 * slack_ +
+                       std::max({relative(v, tri[0]), relative(v, tri[1]), relative(v, tri[2])});
+  const Vec3 p = predicted(v, step_start_), a = predicted(tri[0], step_start_), b = predicted(tri[1], step_start_),
+             c = predicted(tri[2], step_start_);
+  if (pointTriangleDistance(p, a, b, c) < reach) vertex_triangle_.push_back(pairKey(v, t));
+}
+
+void SelfCollision::emitEdgeEdge(int e, int f) {
+  const Edge &a = edges_[e], &b = edges_[f];
+  if (local_ && !(is_left_[a.a] || is_left_[a.b] || is_left_[b.a] || is_left_[b.b])) return;
+  if (a.a == b.a || a.a == b.b || a.b == b.a || a.b == b.b) return;
+  const Vec3 lo_a = box_lo_[a.a].cwiseMin(box_lo_[a.b]), hi_a = box_hi_[a.a].cwiseMax(box_hi_[a.b]);
+  const Vec3 lo_b = box_lo_[b.a].cwiseMin(box_lo_[b.b]), hi_b = box_hi_[b.a].cwiseMax(box_hi_[b.b]);
+  if ((lo_a.array() > hi_b.array()).any() || (lo_b.array() > hi_a.array()).any()) return;
+  if (std::binary_search(near_edges_.begin() + near_edge_offsets_[e], near_edges_.begin() + near_edge_offsets_[e + 1],
+                         f)) {
+    return;
+  }
+  const double from = step_start_ - origin_time_, to = horizon_end_ - origin_time_;
+  auto relative = [&](int p, int q) {
+    const Vec3 dv = velocity_[p] - velocity_[q], da = acceleration_[p] - acceleration_[q];
+    return (dv + da * from).norm() * (to - from) + 0.5 * da.norm() * (to - from) * (to - from);
+  };
+  const double reach = thickness_ + 2.0 * slack_ +
+                       std::max({relative(a.a, b.a), relative(a.a, b.b), relative(a.b, b.a), relative(a.b, b.b)});
+  double s, u;
+  if (closestPointsOfSegments(predicted(a.a, step_start_), predicted(a.b, step_start_), predicted(b.a, step_start_),
+                              predicted(b.b, step_start_), &s, &u) < reach * reach) {
+    edge_edge_.push_back(pairKey(e, f));
+  }
 }
 
 int SelfCollision::solve(std::vector<Vec3>* positions, const std::vector<Vec3>& previous,
                          const std::vector<double>& inverse_masses, double friction, double h, int substep,
                          int substeps) {
+  (void)substeps;
   std::vector<Vec3>& x = *positions;
   const double substep_start = step_start_ + substep * h;
-  if (leftPrediction(x, substep_start + h)) {
-    // Predicted again from the substep's start along this substep's velocity and the step's acceleration,
-    // to the step's end.
+  findLeftVertices(x, substep_start + h);
+  if (!left_.empty()) {
+    // The vertices that left their paths are predicted again from the substep's start along this substep's
+    // velocity and the step's acceleration, to the horizon's end; their pairs are found again.
     scratch_velocity_.resize(x.size());
-    for (std::size_t v = 0; v < x.size(); ++v) scratch_velocity_[v] = (x[v] - previous[v]) / h;
-    findCandidates(previous, scratch_velocity_, step_acceleration_, substep_start, (substeps - substep) * h);
+    for (int v : left_) scratch_velocity_[v] = (x[v] - previous[v]) / h;
+    const double saved_start = step_start_;
+    step_start_ = substep_start;  // the candidates' distances are taken at the substep's start
+    if (left_.size() * 4 > x.size()) {
+      // Most of the cloth left: a full build is cheaper than the bookkeeping.
+      for (std::size_t v = 0; v < x.size(); ++v) scratch_velocity_[v] = (x[v] - previous[v]) / h;
+      left_.clear();
+    }
+    findCandidates(previous, scratch_velocity_, substep_start, left_);
+    step_start_ = saved_start;
   }
   int contacts = 0;
   for (const std::uint64_t key : vertex_triangle_) {

@@ -74,18 +74,57 @@ class SelfCollision {
   double thickness() const { return thickness_; }
 
  private:
-  void buildRestFilter();
-  void findCandidates(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities,
-                      const std::vector<Vec3>& accelerations, double start_time, double duration);
-  /// True when a vertex is further than its slack from its predicted position at `time` (s into the step).
-  bool leftPrediction(const std::vector<Vec3>& positions, double time) const;
+  /// A node of the bounding-volume hierarchy over the triangles, built once on the rest shape (median splits
+  /// of the rest centroids) and refitted at every build: its box over the predicted paths and its cone of
+  /// triangle normals. Preorder: a node's children come after it, so a reverse sweep refits bottom-up.
+  struct Node {
+    int left = -1, right = -1;        // children; -1: a leaf
+    int triangle_begin = 0, triangle_end = 0;  // range of ordered_triangles_
+    int vertex_begin = 0, vertex_end = 0;      // leaves: range of owned_vertices_
+    int edge_begin = 0, edge_end = 0;          // leaves: range of owned_edges_
+    bool connected = false;            // its triangles form one edge-connected sheet
+    bool dirty = false;                // a local re-find: holds a vertex that left its path
+    Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();  // box of the predicted paths, inflated (m)
+    Vec3 axis = Vec3::UnitZ();         // normal cone: axis and half-angle (rad); pi = unbounded
+    double angle = 0.0;
+  };
 
-  /// The smallest slack, as a fraction of the thickness.
+  void buildRestFilter();
+  void buildHierarchy();
+  void updateTilts();
+  int buildNode(int begin, int end, const std::vector<Vec3>& centroids);
+  /// Predicts the paths of `vertices` (all when empty) from `positions` at `start_time` along `velocities`
+  /// and the step's accelerations to the horizon's end, refits the hierarchy and finds their candidates.
+  void findCandidates(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities,
+                      double start_time, const std::vector<int>& vertices);
+  void refit();
+  void selfPairs(int node);
+  void nodePairs(int a, int b);
+  void leafPairs(int a, int b);
+  void emitVertexTriangle(int v, int t);
+  void emitEdgeEdge(int e, int f);
+  /// Where vertex v's predicted path is at `time` (s since construction).
+  Vec3 predicted(int v, double time) const {
+    const double tau = time - origin_time_;
+    return origin_[v] + tau * velocity_[v] + (0.5 * tau * tau) * acceleration_[v];
+  }
+  /// The vertices further than the slack from their predicted position at `time`, into left_.
+  void findLeftVertices(const std::vector<Vec3>& positions, double time);
+
+  /// The slack, as a fraction of the thickness.
   static constexpr double kSlackFloor = 0.25;
-  /// Steps a build predicts ahead.
-  static constexpr double kHorizonSteps = 2.0;
+  /// Steps a build predicts ahead: one, so that the step's acceleration predicts well; a build costs about
+  /// a refit (the flat parts are culled), and a longer horizon made more vertices leave their paths.
+  static constexpr double kHorizonSteps = 1.0;
   /// Pairs closer than this many thicknesses in the rest shape never collide.
   static constexpr double kRestFilterRadius = 1.5;
+  /// Triangles per leaf of the hierarchy.
+  static constexpr int kLeafTriangles = 4;
+  /// A connected node whose normal cone (with the slack's tilt) is at most this wide has no self-contacts.
+  static constexpr double kFlatConeAngle = 40.0 * 3.14159265358979323846 / 180.0;
+  /// A path longer than this many mean edge lengths over the horizon is shortened (the vertex then leaves it
+  /// and is re-found substep by substep), so that a jump cannot make boxes metres long.
+  static constexpr double kMaxPathEdges = 8.0;
 
   std::vector<Triangle> triangles_;
   std::vector<Edge> edges_;
@@ -93,24 +132,34 @@ class SelfCollision {
   double thickness_ = 0.0;
   double mean_edge_ = 0.0;
 
-  // Rest-distance filter (CSR): the triangles closer than kRestFilterRadius thicknesses to each vertex at
-  // rest (its own triangles included) and the edges that close to each edge (sharing a vertex included).
+  // Rest-distance filter (CSR, each list ascending): the triangles closer than kRestFilterRadius thicknesses
+  // to each vertex at rest (its own triangles included) and the edges that close to each edge (sharing a
+  // vertex included).
   std::vector<int> near_triangle_offsets_, near_triangles_;
   std::vector<int> near_edge_offsets_, near_edges_;
 
-  // Broad phase: candidate pairs, and the predicted paths the vertices must stay near for them to remain
-  // complete: x(tau) = origin + velocity (tau - origin_time) + acceleration (tau - origin_time)^2 / 2.
+  // The hierarchy (rest-built) and what its leaves own: each vertex and edge belongs to the leaf of the first
+  // triangle (in ordered_triangles_) that holds it, so that every pair is enumerated by one pair of leaves.
+  std::vector<Node> nodes_;
+  std::vector<int> ordered_triangles_, owned_vertices_, owned_edges_;
+  std::vector<double> triangle_tilt_;  // rad: how far the slack can tilt each triangle's normal
+
+  // Candidate pairs, and the predicted paths the vertices must stay near for them to remain complete:
+  // x(tau) = origin + velocity (tau - origin_time) + acceleration (tau - origin_time)^2 / 2.
   std::vector<std::uint64_t> vertex_triangle_;  // vertex << 32 | triangle
   std::vector<std::uint64_t> edge_edge_;        // edge << 32 | other edge, edge < other edge
   // Times are in s since construction (step_start_: the current step's start).
   std::vector<Vec3> origin_, velocity_, acceleration_;
+  std::vector<Vec3> box_lo_, box_hi_;           // per vertex: its path's box, inflated by slack + thickness / 2
+  std::vector<Vec3> end_positions_;             // per vertex: at the horizon's end
   double origin_time_ = 0.0, horizon_end_ = 0.0, step_start_ = 0.0, last_step_ = 0.0, last_dt_ = 0.0;
-  std::vector<double> slack_;                   // per vertex, m, of the current candidates
-  std::vector<double> next_slack_;              // for the next build
+  double slack_ = 0.0;                          // m
   std::vector<Vec3> last_velocity_;             // at the previous beginStep()
   std::vector<Vec3> step_acceleration_;         // over the previous step
-  std::vector<char> mark_;                      // scratch for the rest filter
-  std::vector<Vec3> scratch_velocity_;          // substep velocities for a rebuild within the step
+  std::vector<Vec3> scratch_velocity_;          // substep velocities for a re-find within the step
+  std::vector<int> left_;                       // vertices that left their paths
+  std::vector<char> is_left_;                   // per vertex, for a local re-find
+  bool local_ = false;                          // the current find only adds pairs with a left vertex
   int builds_ = 0;
 };
 
