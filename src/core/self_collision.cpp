@@ -252,6 +252,13 @@ SelfCollision::SelfCollision(const std::vector<Triangle>& triangles, const MeshT
   }
   buildRestFilter();
   buildHierarchy();
+  // Room for the re-found vertices and for as many candidates as the budget allows, so that stepping does
+  // not allocate (reserved, not touched: the memory in use grows with the candidates).
+  left_.reserve(rest_positions_.size());
+  is_left_.assign(rest_positions_.size(), 0);
+  scratch_velocity_.resize(rest_positions_.size());
+  vertex_triangle_.reserve(kCandidatesPerVertex * rest_positions_.size() + 1);
+  edge_edge_.reserve(kCandidatesPerVertex * rest_positions_.size() + 1);
 }
 
 // FleX's rule (Macklin et al. 2014, section 7.1): pairs closer than the contact distance in the rest shape
@@ -416,18 +423,18 @@ int SelfCollision::buildNode(int begin, int end, const std::vector<Vec3>& centro
   return index;
 }
 
-// How far the slack can tilt a triangle's normal: each vertex may be up to the slack off its predicted path, so
-// relative to the opposite edge a vertex moves at most two slacks, over the triangle's smallest altitude.
+// Each triangle's smallest rest altitude, over which the slacks of its vertices tilt its normal (refit()).
 void SelfCollision::updateTilts() {
-  slack_ = kSlackFloor * thickness_;
-  triangle_tilt_.resize(triangles_.size());
+  triangle_altitude_.resize(triangles_.size());
+  triangle_rest_longest_.resize(triangles_.size());
+  torn_.assign(triangles_.size(), 0);
   for (std::size_t t = 0; t < triangles_.size(); ++t) {
     const Vec3 &a = rest_positions_[triangles_[t][0]], &b = rest_positions_[triangles_[t][1]],
                &c = rest_positions_[triangles_[t][2]];
     const double twice_area = (b - a).cross(c - a).norm();
     const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
-    const double altitude = longest > 0.0 ? twice_area / longest : 0.0;
-    triangle_tilt_[t] = altitude > 2.0 * slack_ ? std::asin(2.0 * slack_ / altitude) : M_PI;
+    triangle_altitude_[t] = longest > 0.0 ? twice_area / longest : 0.0;
+    triangle_rest_longest_[t] = longest;
   }
 }
 
@@ -464,6 +471,10 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
     step_acceleration_[v] = (acceleration - fall).norm() <= 3.0 * gravity.norm() ? acceleration : fall;
   }
   last_velocity_ = velocities;
+  fixed_.resize(n);
+  for (std::size_t v = 0; v < n; ++v) fixed_[v] = inverse_masses[v] > 0.0 ? 0 : 1;
+  pair_tests_ = 0;
+  exhausted_ = false;
   step_start_ += last_step_;
   last_step_ = dt;
   // The last build predicted kHorizonSteps steps ahead: its candidates hold for this step too while every
@@ -483,9 +494,8 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
 
 void SelfCollision::findLeftVertices(const std::vector<Vec3>& positions, double time) {
   left_.clear();
-  const double limit = slack_ * slack_;
   for (std::size_t v = 0; v < positions.size(); ++v) {
-    if ((positions[v] - predicted(static_cast<int>(v), time)).squaredNorm() > limit)
+    if ((positions[v] - predicted(static_cast<int>(v), time)).squaredNorm() > slack_[v] * slack_[v])
       left_.push_back(static_cast<int>(v));
   }
 }
@@ -511,12 +521,12 @@ void SelfCollision::findCandidates(const std::vector<Vec3>& positions, const std
     box_lo_.resize(n);
     box_hi_.resize(n);
     end_positions_.resize(n);
-    is_left_.assign(n, 0);
+    slack_.resize(n);
   }
   const double duration = horizon_end_ - start_time;
   const double offset = start_time - origin_time_;
   const double max_path = kMaxPathEdges * mean_edge_;
-  const double margin = slack_ + 0.5 * thickness_;
+  const double floor = kSlackFloor * thickness_;
   auto predict = [&](std::size_t v) {
     Vec3 velocity = velocities[v], acceleration = step_acceleration_[v];
     // A path longer than max_path is shortened to it: the vertex will leave it and be found again.
@@ -532,6 +542,10 @@ void SelfCollision::findCandidates(const std::vector<Vec3>& positions, const std
     origin_[v] = positions[v] - offset * w - (0.5 * offset * offset) * acceleration;
     const Vec3 end = positions[v] + duration * velocity + (0.5 * duration * duration) * acceleration;
     end_positions_[v] = end;
+    // A fixed slack (one that grew with the path, for fast vertices, widened the cones and the reach more
+    // than it saved re-finds: measured on the fold and the crumple at 50 x 50).
+    slack_[v] = floor;
+    const double margin = slack_[v] + 0.5 * thickness_;
     box_lo_[v] = positions[v].cwiseMin(end).array() - margin;
     box_hi_[v] = positions[v].cwiseMax(end).array() + margin;
   };
@@ -623,11 +637,32 @@ void SelfCollision::refit() {
     }
     node.lo = Vec3::Constant(std::numeric_limits<double>::infinity());
     node.hi = -node.lo;
+    // The leaf's box holds its owned vertices and the triangles that are not torn: a triangle stretched to
+    // kTornStretch times its rest size (grasps that jump apart) would make every box that holds it huge.
+    for (int i = node.vertex_begin; i < node.vertex_end; ++i) {
+      const int v = owned_vertices_[i];
+      node.lo = node.lo.cwiseMin(box_lo_[v]);
+      node.hi = node.hi.cwiseMax(box_hi_[v]);
+    }
+    for (int i = node.edge_begin; i < node.edge_end; ++i) {
+      const Edge& edge = edges_[owned_edges_[i]];
+      if (edgeTorn(edge)) continue;
+      node.lo = node.lo.cwiseMin(box_lo_[edge.a]).cwiseMin(box_lo_[edge.b]);
+      node.hi = node.hi.cwiseMax(box_hi_[edge.a]).cwiseMax(box_hi_[edge.b]);
+    }
     for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
-      for (VertexIndex v : triangles_[ordered_triangles_[k]]) {
+      const int t = ordered_triangles_[k];
+      const Triangle& tri = triangles_[t];
+      const Vec3 a = predicted(tri[0], step_start_), b = predicted(tri[1], step_start_),
+                 c = predicted(tri[2], step_start_);
+      const double limit = kTornStretch * triangle_rest_longest_[t];
+      torn_[t] = (b - a).squaredNorm() > limit * limit || (c - b).squaredNorm() > limit * limit ||
+                 (a - c).squaredNorm() > limit * limit;
+      for (VertexIndex v : tri) {
+        if (local_ && is_left_[v]) node.dirty = true;
+        if (torn_[t]) continue;
         node.lo = node.lo.cwiseMin(box_lo_[v]);
         node.hi = node.hi.cwiseMax(box_hi_[v]);
-        if (local_ && is_left_[v]) node.dirty = true;
       }
     }
     if (local_ && !node.dirty) continue;  // a local re-find keeps the cones of the leaves it did not touch
@@ -639,7 +674,14 @@ void SelfCollision::refit() {
     for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
       const int t = ordered_triangles_[k];
       const Triangle& tri = triangles_[t];
-      tilt = std::max(tilt, triangle_tilt_[t]);
+      if (torn_[t]) {
+        degenerate = true;  // a torn patch is not flat
+        continue;
+      }
+      // How far the slacks can tilt the normal: relative to the opposite edge, a vertex is at most two
+      // slacks off, over the triangle's smallest altitude.
+      const double off = 2.0 * std::max({slack_[tri[0]], slack_[tri[1]], slack_[tri[2]]});
+      tilt = std::max(tilt, off < triangle_altitude_[t] ? std::asin(off / triangle_altitude_[t]) : M_PI);
       const Vec3 a = predicted(tri[0], step_start_), b = predicted(tri[1], step_start_),
                  c = predicted(tri[2], step_start_);
       const Vec3 now = (b - a).cross(c - a);
@@ -672,6 +714,7 @@ void SelfCollision::refit() {
 // 40 degrees), which is within the rest filter's 1.5 thicknesses while the cloth is stretched no more than
 // that ratio allows: it has no pair to collide. So a flat or gently curved cloth costs the refit alone.
 void SelfCollision::selfPairs(int index) {
+  if (exhausted_) return;
   const Node& node = nodes_[index];
   if (local_ && !node.dirty) return;
   if (node.connected && node.angle <= kFlatConeAngle) return;
@@ -685,6 +728,7 @@ void SelfCollision::selfPairs(int index) {
 }
 
 void SelfCollision::nodePairs(int a, int b) {
+  if (exhausted_) return;
   const Node &x = nodes_[a], &y = nodes_[b];
   if (local_ && !x.dirty && !y.dirty) return;
   if ((x.lo.array() > y.hi.array()).any() || (y.lo.array() > x.hi.array()).any()) return;
@@ -724,12 +768,14 @@ void SelfCollision::leafPairs(int a, int b) {
 void SelfCollision::emitVertexTriangle(int v, int t) {
   const Triangle& tri = triangles_[t];
   if (local_ && !(is_left_[v] || is_left_[tri[0]] || is_left_[tri[1]] || is_left_[tri[2]])) return;
-  if (tri[0] == v || tri[1] == v || tri[2] == v) return;
+  if (tri[0] == v || tri[1] == v || tri[2] == v || torn_[t]) return;
+  if (fixed_[v] && fixed_[tri[0]] && fixed_[tri[1]] && fixed_[tri[2]]) return;  // nothing could move
   const Vec3 lo = box_lo_[tri[0]].cwiseMin(box_lo_[tri[1]]).cwiseMin(box_lo_[tri[2]]);
   const Vec3 hi = box_hi_[tri[0]].cwiseMax(box_hi_[tri[1]]).cwiseMax(box_hi_[tri[2]]);
   if ((box_lo_[v].array() > hi.array()).any() || (lo.array() > box_hi_[v].array()).any()) return;
   if (std::binary_search(near_triangles_.begin() + near_triangle_offsets_[v],
-                         near_triangles_.begin() + near_triangle_offsets_[v + 1], t)) {
+                         near_triangles_.begin() + near_triangle_offsets_[v + 1], t) ||
+      !spendPairTest()) {
     return;
   }
   // The pair's distance now (on the paths, at their common time) against the thickness plus the largest
@@ -740,7 +786,7 @@ void SelfCollision::emitVertexTriangle(int v, int t) {
     // The displacement from `from` to any time up to `to`: |dv (t - from) + da (t^2 - from^2) / 2|.
     return (dv + da * from).norm() * (to - from) + 0.5 * da.norm() * (to - from) * (to - from);
   };
-  const double reach = thickness_ + 2.0 * slack_ +
+  const double reach = thickness_ + slack_[v] + std::max({slack_[tri[0]], slack_[tri[1]], slack_[tri[2]]}) +
                        std::max({relative(v, tri[0]), relative(v, tri[1]), relative(v, tri[2])});
   const Vec3 p = predicted(v, step_start_), a = predicted(tri[0], step_start_), b = predicted(tri[1], step_start_),
              c = predicted(tri[2], step_start_);
@@ -751,11 +797,14 @@ void SelfCollision::emitEdgeEdge(int e, int f) {
   const Edge &a = edges_[e], &b = edges_[f];
   if (local_ && !(is_left_[a.a] || is_left_[a.b] || is_left_[b.a] || is_left_[b.b])) return;
   if (a.a == b.a || a.a == b.b || a.b == b.a || a.b == b.b) return;
+  if (fixed_[a.a] && fixed_[a.b] && fixed_[b.a] && fixed_[b.b]) return;
+  if (edgeTorn(a) || edgeTorn(b)) return;
   const Vec3 lo_a = box_lo_[a.a].cwiseMin(box_lo_[a.b]), hi_a = box_hi_[a.a].cwiseMax(box_hi_[a.b]);
   const Vec3 lo_b = box_lo_[b.a].cwiseMin(box_lo_[b.b]), hi_b = box_hi_[b.a].cwiseMax(box_hi_[b.b]);
   if ((lo_a.array() > hi_b.array()).any() || (lo_b.array() > hi_a.array()).any()) return;
   if (std::binary_search(near_edges_.begin() + near_edge_offsets_[e], near_edges_.begin() + near_edge_offsets_[e + 1],
-                         f)) {
+                         f) ||
+      !spendPairTest()) {
     return;
   }
   const double from = step_start_ - origin_time_, to = horizon_end_ - origin_time_;
@@ -763,7 +812,7 @@ void SelfCollision::emitEdgeEdge(int e, int f) {
     const Vec3 dv = velocity_[p] - velocity_[q], da = acceleration_[p] - acceleration_[q];
     return (dv + da * from).norm() * (to - from) + 0.5 * da.norm() * (to - from) * (to - from);
   };
-  const double reach = thickness_ + 2.0 * slack_ +
+  const double reach = thickness_ + std::max(slack_[a.a], slack_[a.b]) + std::max(slack_[b.a], slack_[b.b]) +
                        std::max({relative(a.a, b.a), relative(a.a, b.b), relative(a.b, b.a), relative(a.b, b.b)});
   double s, u;
   if (closestPointsOfSegments(predicted(a.a, step_start_), predicted(a.b, step_start_), predicted(b.a, step_start_),
@@ -778,8 +827,8 @@ int SelfCollision::solve(std::vector<Vec3>* positions, const std::vector<Vec3>& 
   (void)substeps;
   std::vector<Vec3>& x = *positions;
   const double substep_start = step_start_ + substep * h;
-  findLeftVertices(x, substep_start + h);
-  if (!left_.empty()) {
+  if (!exhausted_) findLeftVertices(x, substep_start + h);
+  if (!exhausted_ && !left_.empty()) {
     // The vertices that left their paths are predicted again from the substep's start along this substep's
     // velocity and the step's acceleration, to the horizon's end; their pairs are found again.
     scratch_velocity_.resize(x.size());

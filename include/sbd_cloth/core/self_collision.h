@@ -103,6 +103,20 @@ class SelfCollision {
   void leafPairs(int a, int b);
   void emitVertexTriangle(int v, int t);
   void emitEdgeEdge(int e, int f);
+  bool edgeTorn(const Edge& e) const {
+    const double limit = kTornStretch * (rest_positions_[e.a] - rest_positions_[e.b]).norm();
+    return (predicted(e.a, step_start_) - predicted(e.b, step_start_)).squaredNorm() > limit * limit;
+  }
+  /// Counts one pair test against the step's budget; false once it has run out.
+  bool spendPairTest() {
+    if (exhausted_) return false;
+    const long n = static_cast<long>(rest_positions_.size());
+    if (++pair_tests_ > kPairTestsPerVertex * n ||
+        static_cast<long>(vertex_triangle_.size() + edge_edge_.size()) > kCandidatesPerVertex * n) {
+      exhausted_ = true;
+    }
+    return !exhausted_;
+  }
   /// Where vertex v's predicted path is at `time` (s since construction).
   Vec3 predicted(int v, double time) const {
     const double tau = time - origin_time_;
@@ -124,7 +138,15 @@ class SelfCollision {
   static constexpr double kFlatConeAngle = 40.0 * 3.14159265358979323846 / 180.0;
   /// A path longer than this many mean edge lengths over the horizon is shortened (the vertex then leaves it
   /// and is re-found substep by substep), so that a jump cannot make boxes metres long.
-  static constexpr double kMaxPathEdges = 8.0;
+  static constexpr double kMaxPathEdges = 4.0;
+  /// Pair tests a step may spend per vertex (a fold in contact spends about 60, a crumple about 30): beyond
+  /// it, a cloth crushed into a wad or flung across the room keeps the candidates found so far for the rest
+  /// of the step, so that its cost stays bounded.
+  /// A triangle or edge stretched to this many times its rest length is torn: it takes no part in
+  /// self-collision until it recovers (grasps that jump apart; its boxes would span the cloth).
+  static constexpr double kTornStretch = 3.0;
+  static constexpr long kPairTestsPerVertex = 1000;
+  static constexpr long kCandidatesPerVertex = 100;
 
   std::vector<Triangle> triangles_;
   std::vector<Edge> edges_;
@@ -142,7 +164,9 @@ class SelfCollision {
   // triangle (in ordered_triangles_) that holds it, so that every pair is enumerated by one pair of leaves.
   std::vector<Node> nodes_;
   std::vector<int> ordered_triangles_, owned_vertices_, owned_edges_;
-  std::vector<double> triangle_tilt_;  // rad: how far the slack can tilt each triangle's normal
+  std::vector<double> triangle_altitude_;  // m: each triangle's smallest rest altitude
+  std::vector<double> triangle_rest_longest_;  // m: each triangle's longest rest edge
+  std::vector<char> torn_;                 // per triangle: stretched past kTornStretch at the last refit
 
   // Candidate pairs, and the predicted paths the vertices must stay near for them to remain complete:
   // x(tau) = origin + velocity (tau - origin_time) + acceleration (tau - origin_time)^2 / 2.
@@ -153,13 +177,18 @@ class SelfCollision {
   std::vector<Vec3> box_lo_, box_hi_;           // per vertex: its path's box, inflated by slack + thickness / 2
   std::vector<Vec3> end_positions_;             // per vertex: at the horizon's end
   double origin_time_ = 0.0, horizon_end_ = 0.0, step_start_ = 0.0, last_step_ = 0.0, last_dt_ = 0.0;
-  double slack_ = 0.0;                          // m
+  std::vector<double> slack_;                   // per vertex, m: how far it may stray from its path
   std::vector<Vec3> last_velocity_;             // at the previous beginStep()
   std::vector<Vec3> step_acceleration_;         // over the previous step
   std::vector<Vec3> scratch_velocity_;          // substep velocities for a re-find within the step
   std::vector<int> left_;                       // vertices that left their paths
   std::vector<char> is_left_;                   // per vertex, for a local re-find
+  std::vector<char> fixed_;                     // per vertex: held (inverse mass 0) in this step
   bool local_ = false;                          // the current find only adds pairs with a left vertex
+  // The work bound: pair tests in this step, and whether the step's budget ran out (its remaining substeps
+  // then keep the candidates they have).
+  long pair_tests_ = 0;
+  bool exhausted_ = false;
   int builds_ = 0;
 };
 

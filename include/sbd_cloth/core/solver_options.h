@@ -57,10 +57,10 @@ struct BendingOptions {
 /// Self-collision: vertex-triangle and edge-edge contacts between parts of the cloth that are not close in its
 /// rest shape (self_collision.h, docs/algorithm.md "Self-collision").
 struct SelfCollisionOptions {
-  /// Off by default, for now: without it a folded or crumpled cloth passes through itself, but its broad phase
-  /// costs several solver steps per rebuild and grasps that jump (teleports, the soak run's random frames)
-  /// make it rebuild for the whole cloth every substep (docs/algorithm.md, "Self-collision").
-  bool enabled = false;
+  /// On by default: without it a folded or crumpled cloth passes through itself. Its broad phase culls the
+  /// flat parts of the cloth, so a cloth without self-contacts pays little more than a refit per step
+  /// (docs/algorithm.md, "Self-collision"; docs/results.md).
+  bool enabled = true;
   /// Distance the cloth keeps from itself, m. 0 = automatic: half the mean rest edge length, which keeps
   /// every rest neighbour outside a vertex's own triangles (at least about 0.7 edge lengths away on a
   /// regular mesh) out of contact in the rest shape, scales with the resolution like the mesh's own detail,
