@@ -137,8 +137,10 @@ class SelfCollision {
   /// A connected node whose normal cone (with the slack's tilt) is at most this wide has no self-contacts.
   static constexpr double kFlatConeAngle = 40.0 * 3.14159265358979323846 / 180.0;
   /// A path longer than this many mean edge lengths over the horizon is shortened (the vertex then leaves it
-  /// and is re-found substep by substep), so that a jump cannot make boxes metres long.
-  static constexpr double kMaxPathEdges = 4.0;
+  /// and is re-found substep by substep), so that a jump cannot make boxes metres long, and a fast swing
+  /// (a 50 x 50 cloth falling from a corner) does not make a step's candidates every pair within its reach:
+  /// at 4 edges those filled the budget and the cloth tangled.
+  static constexpr double kMaxPathEdges = 1.5;
   /// Pair tests a step may spend per vertex (a fold in contact spends about 60, a crumple about 30): beyond
   /// it, a cloth crushed into a wad or flung across the room keeps the candidates found so far for the rest
   /// of the step, so that its cost stays bounded.
