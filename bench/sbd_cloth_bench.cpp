@@ -51,8 +51,8 @@ struct BenchOptions {
   bool one_corner = false;
   bool obstacles = false;
   sbd_cloth::BendingOptions bending;
-  bool self_collision_on = true;    // --self-collision on (the default, as the solver's) or both
-  bool self_collision_off = false;  // --self-collision off or both
+  bool self_collision_on = false;  // --self-collision on or both
+  bool self_collision_off = true;   // --self-collision off (the default, as the solver's) or both
   std::vector<int> threads = {1};
 };
 

@@ -84,9 +84,9 @@ contact:
   thickness: 0.005
 
 self_collision:
-  # The cloth's contacts with itself (vertex-triangle and edge-edge, docs/algorithm.md), so that a folded or
-  # crumpled cloth does not pass through itself. Default: true.
-  enabled: true
+  # The cloth's contacts with itself (vertex-triangle and edge-edge, docs/algorithm.md). Default: false (its
+  # cost, docs/results.md); turn it on to fold or crumple the cloth.
+  enabled: false
   # Distance the cloth keeps from itself, m (>= 0); 0 = automatic: half the mean rest edge length (here
   # 1 m / 24 / 2 = 0.021 m). Default: 0. Live-tunable.
   thickness: 0.0

@@ -7,6 +7,6 @@ mesh:
   resolution: [25, 25]
   origin: [0.0, 0.0, 0.005]
   plane: xy
-self_collision: {enabled: true}  # the default, stated: the test is about it
+self_collision: {enabled: true}  # off by default
 obstacles:
   - {type: plane, point: [0.0, 0.0, 0.0], normal: [0.0, 0.0, 1.0], friction: 0.5}

@@ -4,10 +4,6 @@
 # 30 Hz, not the default 60: a tick of this cloth takes 4-5 ms, but on the shared 2-core test machine (the soak's
 # own python, tf and other jobs) single ticks took up to 40 ms, and at 60 Hz some 1 s windows fell 5 % short.
 rate: 30.0
-# Self-collision off, stated: the soak is about the node's robustness (commands, memory, rate), and its random
-# grasps (many of them on three frames that jump) crush and tear the cloth into a wad in which self-collision
-# spends its whole per-step budget: about 4.5 Hz of the 30 with it on (docs/results.md, "self_collision").
-self_collision: {enabled: false}
 pins: [0, 63]
 mesh:
   type: grid
