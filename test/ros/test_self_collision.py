@@ -195,7 +195,8 @@ class FoldTest(SelfCollisionTest):
         contacts = max(s.self_contacts for s in states)
         self.report('thickness %.4f m; %d moved vertices over the lower layer, min gap %.4f m, %d below; '
                     '%d intersecting pairs; max self_contacts %d, at the end %d; lower half moved by %.3f m in x'
-                    % (t, len(gaps), gaps.min(), int((gaps < 0).sum()), len(pairs), contacts, end.self_contacts,
+                    % (t, len(gaps), gaps.min() if len(gaps) else float('nan'), int((gaps < 0).sum()), len(pairs),
+                       contacts, end.self_contacts,
                        float(np.mean((x - rest)[np.arange(len(x)) % n >= n // 2, 0]))))
         # At least a fifth of the moved half lies over the flat part of the lower layer (the rest is in the
         # crease, or over wrinkles of the lower half, which the lifting drags along the table: at 25 x 25 runs
