@@ -780,14 +780,8 @@ void SelfCollision::emitVertexTriangle(int v, int t) {
   }
   // The pair's distance now (on the paths, at their common time) against the thickness plus the largest
   // predicted relative displacement within the horizon and two slacks.
-  const double from = step_start_ - origin_time_, to = horizon_end_ - origin_time_;
-  auto relative = [&](int p, int q) {
-    const Vec3 dv = velocity_[p] - velocity_[q], da = acceleration_[p] - acceleration_[q];
-    // The displacement from `from` to any time up to `to`: |dv (t - from) + da (t^2 - from^2) / 2|.
-    return (dv + da * from).norm() * (to - from) + 0.5 * da.norm() * (to - from) * (to - from);
-  };
   const double reach = thickness_ + slack_[v] + std::max({slack_[tri[0]], slack_[tri[1]], slack_[tri[2]]}) +
-                       std::max({relative(v, tri[0]), relative(v, tri[1]), relative(v, tri[2])});
+                       std::max({relativeReach(v, tri[0]), relativeReach(v, tri[1]), relativeReach(v, tri[2])});
   const Vec3 p = predicted(v, step_start_), a = predicted(tri[0], step_start_), b = predicted(tri[1], step_start_),
              c = predicted(tri[2], step_start_);
   if (pointTriangleDistance(p, a, b, c) < reach) vertex_triangle_.push_back(pairKey(v, t));
@@ -807,13 +801,9 @@ void SelfCollision::emitEdgeEdge(int e, int f) {
       !spendPairTest()) {
     return;
   }
-  const double from = step_start_ - origin_time_, to = horizon_end_ - origin_time_;
-  auto relative = [&](int p, int q) {
-    const Vec3 dv = velocity_[p] - velocity_[q], da = acceleration_[p] - acceleration_[q];
-    return (dv + da * from).norm() * (to - from) + 0.5 * da.norm() * (to - from) * (to - from);
-  };
   const double reach = thickness_ + std::max(slack_[a.a], slack_[a.b]) + std::max(slack_[b.a], slack_[b.b]) +
-                       std::max({relative(a.a, b.a), relative(a.a, b.b), relative(a.b, b.a), relative(a.b, b.b)});
+                       std::max({relativeReach(a.a, b.a), relativeReach(a.a, b.b), relativeReach(a.b, b.a),
+                                 relativeReach(a.b, b.b)});
   double s, u;
   if (closestPointsOfSegments(predicted(a.a, step_start_), predicted(a.b, step_start_), predicted(b.a, step_start_),
                               predicted(b.b, step_start_), &s, &u) < reach * reach) {

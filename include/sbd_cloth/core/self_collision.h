@@ -117,6 +117,13 @@ class SelfCollision {
     }
     return !exhausted_;
   }
+  /// The largest displacement of vertex p relative to vertex q on their predicted paths between the current
+  /// step's start and the horizon: |dv (t - from) + da (t^2 - from^2) / 2| bounded for every t up to `to`.
+  double relativeReach(int p, int q) const {
+    const double from = step_start_ - origin_time_, to = horizon_end_ - origin_time_;
+    const Vec3 dv = velocity_[p] - velocity_[q], da = acceleration_[p] - acceleration_[q];
+    return (dv + da * from).norm() * (to - from) + 0.5 * da.norm() * (to - from) * (to - from);
+  }
   /// Where vertex v's predicted path is at `time` (s since construction).
   Vec3 predicted(int v, double time) const {
     const double tau = time - origin_time_;
