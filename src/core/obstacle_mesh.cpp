@@ -1,4 +1,5 @@
 #include <sbd_cloth/core/obstacle_mesh.h>
+#include <sbd_cloth/core/self_collision.h>  // closestPointOnTriangle
 
 #include <algorithm>
 #include <cmath>
@@ -15,45 +16,20 @@ constexpr int kLeafSize = 4;
 /// Which part of a triangle a closest point lies on.
 enum class Feature { kFace, kVertex0, kVertex1, kVertex2, kEdge01, kEdge12, kEdge20 };
 
-/// Closest point of triangle (a, b, c) to p, and its feature: Ericson, "Real-Time Collision Detection" (2005),
-/// section 5.1.5, by the Voronoi regions of the vertices, the edges and the face.
+/// Closest point of triangle (a, b, c) to p, and its feature, from the barycentric weights of
+/// closestPointOnTriangle() (Ericson, "Real-Time Collision Detection" (2005), section 5.1.5): a weight of exactly 1
+/// is a vertex region, an exact 0 an edge region (that function sets them so), anything else the face.
 Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, Feature* feature) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0.0 && d2 <= 0.0) {
-    *feature = Feature::kVertex0;
-    return a;
-  }
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0.0 && d4 <= d3) {
-    *feature = Feature::kVertex1;
-    return b;
-  }
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
-    *feature = Feature::kEdge01;
-    return a + (d1 / (d1 - d3)) * ab;
-  }
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0.0 && d5 <= d6) {
-    *feature = Feature::kVertex2;
-    return c;
-  }
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
-    *feature = Feature::kEdge20;
-    return a + (d2 / (d2 - d6)) * ac;
-  }
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
-    *feature = Feature::kEdge12;
-    return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  }
-  const double denominator = 1.0 / (va + vb + vc);
-  *feature = Feature::kFace;
-  return a + ab * (vb * denominator) + ac * (vc * denominator);
+  Vec3 w;
+  const Vec3 closest = closestPointOnTriangle(p, a, b, c, &w);
+  if (w[0] == 1.0) *feature = Feature::kVertex0;
+  else if (w[1] == 1.0) *feature = Feature::kVertex1;
+  else if (w[2] == 1.0) *feature = Feature::kVertex2;
+  else if (w[2] == 0.0) *feature = Feature::kEdge01;
+  else if (w[0] == 0.0) *feature = Feature::kEdge12;
+  else if (w[1] == 0.0) *feature = Feature::kEdge20;
+  else *feature = Feature::kFace;
+  return closest;
 }
 
 double boxDistanceSquared(const Vec3& p, const Vec3& min, const Vec3& max) {
