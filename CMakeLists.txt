@@ -67,6 +67,7 @@ add_library(sbd_cloth_core
   src/core/parallel.cpp
   src/core/stages.cpp
   src/core/bending_rigidity.cpp
+  src/core/fold_stops.cpp
   src/core/elastica.cpp
   src/core/material_presets.cpp
   src/core/cloth_solver.cpp
@@ -154,7 +155,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_topology test/core/test_topology.cpp)
   target_link_libraries(test_topology sbd_cloth_core ${GTEST_MAIN_LIBRARIES})
   foreach(core_test test_strain_triangle test_obstacles test_moving_obstacles test_metrics test_solver test_bending
-                    test_extremes test_self_collision test_bending_rigidity)
+                    test_extremes test_self_collision test_bending_rigidity
+                    test_fold_stops)
     catkin_add_gtest(${core_test} test/core/${core_test}.cpp)
     target_link_libraries(${core_test} sbd_cloth_core ${GTEST_MAIN_LIBRARIES})
     target_compile_options(${core_test} PRIVATE ${SBD_CLOTH_WARNINGS})

@@ -101,6 +101,7 @@ void ClothSolver::buildStages(const ClothMesh& mesh) {
   auto rigidity = std::make_unique<BendingRigidityStage>(std::make_unique<BendingRigidity>(mesh, *topology_));
   rigidity_ = rigidity.get();
   stages_.push_back(std::move(rigidity));
+  stages_.push_back(std::make_unique<FoldStopStage>(FoldStops(mesh, *topology_)));
   stages_.push_back(std::make_unique<StrainTriangleStage>(triangles_, state_.vertexCount()));
   auto self_collision = std::make_unique<SelfCollisionStage>(mesh.triangles, *topology_, mesh.positions);
   self_collision_ = self_collision.get();

@@ -251,6 +251,10 @@ void BendingRigidityStage::solve(SolverState& state, const SubstepContext& conte
                    context.accumulate_lambda ? lambda_.data() : nullptr, state.held_impulse.data());
 }
 
+void FoldStopStage::solve(SolverState& state, const SubstepContext&) {
+  stops_.solve(state.positions.data(), state.inverse_masses.data(), state.held_impulse.data());
+}
+
 // --- strain triangles --------------------------------------------------------------------------------------
 
 StrainTriangleStage::StrainTriangleStage(const std::vector<StrainTriangleRest>& triangles,

@@ -5,6 +5,7 @@
 #include <sbd_cloth/core/bending.h>
 #include <sbd_cloth/core/bending_rigidity.h>
 #include <sbd_cloth/core/constraint_stage.h>
+#include <sbd_cloth/core/fold_stops.h>
 #include <sbd_cloth/core/obstacles.h>
 #include <sbd_cloth/core/self_collision.h>
 #include <sbd_cloth/core/strain_triangle.h>
@@ -96,6 +97,20 @@ class BendingRigidityStage : public ConstraintStage {
  private:
   std::unique_ptr<BendingRigidity> rigidity_;
   std::vector<double> lambda_;  // three per row (the vector constraints' components), iterations > 1
+};
+
+/// The fold stops of the free edge (fold_stops.h): hinges of the triangles with a boundary edge held at 90
+/// degrees at most, after the bending and before the strain triangles. Hard one-sided constraints, active only
+/// while violated (no multipliers).
+class FoldStopStage : public ConstraintStage {
+ public:
+  explicit FoldStopStage(FoldStops stops) : stops_(std::move(stops)) {}
+  const char* name() const override { return "fold stops"; }
+  std::size_t constraintCount() const override { return stops_.size(); }
+  void solve(SolverState& state, const SubstepContext& context) override;
+
+ private:
+  FoldStops stops_;
 };
 
 /// The SBD strain triangles (Green strain, or the normalised variants of the options), colour by colour.

@@ -358,7 +358,7 @@ TEST(ClothSolver, NonFiniteStepIsRolledBackAndReported) {
 // The stage list of constraint_stage.h: bending first, the strain triangles last among the iterated stages,
 // self-collision and then the obstacle contacts once per substep after them; counts come from the stages.
 TEST(ClothSolver, StagesRunInTheDocumentedOrder) {
-  const std::vector<std::string> after = {"bending rigidity", "strain triangles", "self-collision",
+  const std::vector<std::string> after = {"bending rigidity", "fold stops", "strain triangles", "self-collision",
                                           "obstacle contacts"};
   auto with = [&](const char* bending) {
     std::vector<std::string> names{bending};
@@ -378,8 +378,9 @@ TEST(ClothSolver, StagesRunInTheDocumentedOrder) {
     std::size_t bending = 0;
     for (const ConstraintStage* stage : solver.stages()) {
       actual.emplace_back(stage->name());
-      // The bending model's stages come before the rigidity (which bendingConstraintCount() leaves out).
-      if (actual.size() < names.size() - 3) bending += stage->constraintCount();
+      // The bending model's stages come before the rigidity and the fold stops (which bendingConstraintCount()
+      // leaves out).
+      if (actual.size() < names.size() - 4) bending += stage->constraintCount();
       EXPECT_EQ(stage->phase() == StagePhase::kAfterIterations,
                 actual.back() == "self-collision" || actual.back() == "obstacle contacts");
     }

@@ -38,6 +38,7 @@ set(CORE_SOURCES
   ${REPO}/src/core/parallel.cpp
   ${REPO}/src/core/stages.cpp
   ${REPO}/src/core/bending_rigidity.cpp
+  ${REPO}/src/core/fold_stops.cpp
   ${REPO}/src/core/elastica.cpp
   ${REPO}/src/core/material_presets.cpp
   ${REPO}/src/core/cloth_solver.cpp
@@ -55,7 +56,8 @@ target_compile_definitions(core_sanitized PUBLIC SBD_CLOTH_SIMD=1)
 target_link_options(core_sanitized PUBLIC ${SANITIZERS})
 
 foreach(core_test test_mesh test_topology test_strain_triangle test_obstacles test_moving_obstacles test_metrics test_solver
-                  test_bending test_extremes test_self_collision test_bending_rigidity)
+                  test_bending test_extremes test_self_collision test_bending_rigidity
+                  test_fold_stops)
   add_executable(${core_test}_sanitized ${REPO}/test/core/${core_test}.cpp)
   target_link_libraries(${core_test}_sanitized core_sanitized GTest::gtest_main)
   target_compile_definitions(${core_test}_sanitized PRIVATE SBD_CLOTH_TEST_DATA="${REPO}/test/data")

@@ -55,40 +55,48 @@ inline void applyStencilCorrection(const EdgeStencil& s, const Vec3 (&grad)[4], 
   }
 }
 
-/// Dihedral angle phi - phi_0 = 0 between the triangles (e0, e1, o0) and (e1, e0, o1) (Mueller et al. 2007,
-/// appendix A: the gradients of the angle with the normals n0, n1 scaled by 1 / |unnormalised n|^2).
-/// `compliance` is 1 / k_b (1/(N m)); the element scales it by its weight.
-inline void solveDihedral(const DihedralElement& element, double compliance, const XpbdSubstep& step, Vec3* x,
-                          const Vec3* previous, const double* w, double* lambda, Vec3* held_impulse) {
-  const EdgeStencil& s = element.stencil;
+/// The dihedral angle phi (0 = flat, pi = folded onto itself) between the triangles (e0, e1, o0) and
+/// (e1, e0, o1) and its gradients in the order e0, e1, o0, o1 (Mueller et al. 2007, appendix A: the normals
+/// n0, n1 scaled by 1 / |unnormalised n|^2). False where the edge or a triangle is degenerate.
+inline bool dihedralAngleGradients(const EdgeStencil& s, const Vec3* x, double* angle, Vec3 (&grad)[4]) {
   const Vec3& p0 = x[s.o0];
   const Vec3& p1 = x[s.o1];
   const Vec3& p2 = x[s.e0];
   const Vec3& p3 = x[s.e1];
   const Vec3 edge = p3 - p2;
   const double edge_length = edge.norm();
-  if (!(edge_length > 1e-12)) return;
+  if (!(edge_length > 1e-12)) return false;
   Vec3 n0 = (p2 - p0).cross(p3 - p0);
   Vec3 n1 = (p3 - p1).cross(p2 - p1);
   const double n0_squared = n0.squaredNorm(), n1_squared = n1.squaredNorm();
-  if (!(n0_squared > 1e-24 && n1_squared > 1e-24)) return;
+  if (!(n0_squared > 1e-24 && n1_squared > 1e-24)) return false;
   n0 /= n0_squared;
   n1 /= n1_squared;
   const double inverse_edge = 1.0 / edge_length;
-  Vec3 grad[4];  // order e0, e1, o0, o1
   grad[2] = edge_length * n0;
   grad[3] = edge_length * n1;
   grad[0] = (p0 - p3).dot(edge) * inverse_edge * n0 + (p1 - p3).dot(edge) * inverse_edge * n1;
   grad[1] = (p2 - p0).dot(edge) * inverse_edge * n0 + (p2 - p1).dot(edge) * inverse_edge * n1;
   const Vec3 n0_unit = n0.normalized(), n1_unit = n1.normalized();
-  const double angle = std::acos(std::clamp(n0_unit.dot(n1_unit), -1.0, 1.0));
+  *angle = std::acos(std::clamp(n0_unit.dot(n1_unit), -1.0, 1.0));
   // acos gives the unsigned angle; its gradient flips with the side the fold goes to.
   const double sign = n0_unit.cross(n1_unit).dot(edge) > 0.0 ? -1.0 : 1.0;
+  for (Vec3& g : grad) g *= sign;
+  return true;
+}
+
+/// Dihedral angle phi - phi_0 = 0 (dihedralAngleGradients). `compliance` is 1 / k_b (1/(N m)); the element
+/// scales it by its weight.
+inline void solveDihedral(const DihedralElement& element, double compliance, const XpbdSubstep& step, Vec3* x,
+                          const Vec3* previous, const double* w, double* lambda, Vec3* held_impulse) {
+  const EdgeStencil& s = element.stencil;
+  double angle = 0.0;
+  Vec3 grad[4];
+  if (!dihedralAngleGradients(s, x, &angle, grad)) return;
   const VertexIndex v[4] = {s.e0, s.e1, s.o0, s.o1};
   double denominator = 0.0;
   double rate = 0.0;
   for (int i = 0; i < 4; ++i) {
-    grad[i] *= sign;
     denominator += w[v[i]] * grad[i].squaredNorm();
     rate += grad[i].dot(x[v[i]] - previous[v[i]]);
   }
