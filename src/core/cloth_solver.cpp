@@ -60,8 +60,9 @@ const ObstacleContacts& ClothSolver::obstacleContacts() const { return contacts_
 // The stages in the order they run (docs/algorithm.md, "Solver stages"). Bending first, so that the strain
 // triangles have the last word in each iteration: where a tight spring ends, the triangles then smooth the
 // step it leaves instead of the spring undoing them (measured on a 100 x 100 cloth dropped from one corner:
-// max edge stretch 1.15 this way, 1.30 the other way round). Self-collision and then the obstacle contacts
-// last, once per substep: the obstacles have the last word, so a table holds the layer lying on it.
+// max edge stretch 1.15 this way, 1.30 the other way round). The fold stops, self-collision and then the
+// obstacle contacts last, once per substep: the obstacles have the last word, so a table holds the layer lying
+// on it.
 void ClothSolver::buildStages(const ClothMesh& mesh) {
   const BendingOptions& bending = options_.bending;
   double rest_area = 0.0;
@@ -101,8 +102,9 @@ void ClothSolver::buildStages(const ClothMesh& mesh) {
   auto rigidity = std::make_unique<BendingRigidityStage>(std::make_unique<BendingRigidity>(mesh, *topology_));
   rigidity_ = rigidity.get();
   stages_.push_back(std::move(rigidity));
-  stages_.push_back(std::make_unique<FoldStopStage>(FoldStops(mesh, *topology_)));
   stages_.push_back(std::make_unique<StrainTriangleStage>(triangles_, state_.vertexCount()));
+  // After the iterations, before the contacts: no triangle leaves the substep folded over all its neighbours.
+  stages_.push_back(std::make_unique<FoldStopStage>(FoldStops(mesh, *topology_)));
   auto self_collision = std::make_unique<SelfCollisionStage>(mesh.triangles, *topology_, mesh.positions);
   self_collision_ = self_collision.get();
   stages_.push_back(std::move(self_collision));

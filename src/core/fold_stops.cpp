@@ -1,12 +1,19 @@
 #include <sbd_cloth/core/bending_kernels.h>
 #include <sbd_cloth/core/fold_stops.h>
 
+#include <algorithm>
 #include <unordered_map>
 
 namespace sbd_cloth {
 
 FoldStops::FoldStops(const ClothMesh& mesh, const MeshTopology& topology)
-    : triangles_(mesh.triangles), stops_(mesh.triangles.size()), normals_(mesh.triangles.size()) {
+    : triangles_(mesh.triangles),
+      stops_(mesh.triangles.size()),
+      normals_(mesh.triangles.size()),
+      last_pass_(mesh.triangles.size(), -1) {
+  // Reserved here, so that stepping does not allocate.
+  active_.reserve(triangles_.size());
+  opened_.reserve(triangles_.size());
   std::unordered_map<VertexPair, EdgeStencil> hinge_of_edge;
   for (const EdgeStencil& stencil : interiorEdgeStencils(mesh, topology)) {
     hinge_of_edge.emplace(makeVertexPair(stencil.e0, stencil.e1), stencil);
@@ -54,19 +61,59 @@ void stopHinge(const EdgeStencil& hinge, double limit, Vec3* x, const double* w,
 
 void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse) {
   // A hinge is folded past 90 degrees exactly when the two (consistently oriented) normals point apart.
-  for (std::size_t t = 0; t < triangles_.size(); ++t) {
+  auto normal = [&](std::size_t t) {
     const Triangle& tri = triangles_[t];
-    normals_[t] = (x[tri[1]] - x[tri[0]]).cross(x[tri[2]] - x[tri[0]]);
-  }
+    return (x[tri[1]] - x[tri[0]]).cross(x[tri[2]] - x[tri[0]]);
+  };
+  for (std::size_t t = 0; t < triangles_.size(); ++t) normals_[t] = normal(t);
+  // Opening one triangle moves vertices of its neighbours, and one linearised projection per hinge may leave
+  // a sharp fold a little past 90 degrees: repeat over the triangles that were opened (and their neighbours)
+  // until none is folded over all of its neighbours, at most kMaxPasses times.
+  active_.clear();
   for (std::size_t t = 0; t < stops_.size(); ++t) {
-    const FoldStop& stop = stops_[t];
-    if (stop.hinge_count == 0) continue;
-    bool over_all = true;
-    for (int k = 0; k < stop.hinge_count && over_all; ++k) {
-      over_all = normals_[t].dot(normals_[stop.neighbours[k]]) < 0.0;
+    if (stops_[t].hinge_count > 0) active_.push_back(static_cast<int>(t));
+  }
+  std::fill(last_pass_.begin(), last_pass_.end(), -1);
+  for (int pass = 0; pass < kMaxPasses && !active_.empty(); ++pass) {
+    opened_.clear();
+    for (const int t : active_) {
+      const FoldStop& stop = stops_[t];
+      if (stop.hinge_count == 0) continue;
+      bool over_all = true;
+      for (int k = 0; k < stop.hinge_count && over_all; ++k) {
+        over_all = normals_[t].dot(normals_[stop.neighbours[k]]) < 0.0;
+      }
+      if (!over_all) continue;
+      // Unfolding one hinge to below 90 degrees is enough to unflip the triangle: the least folded one, the
+      // smallest move (opening every hinge also moved the vertices beside a pin patch, and stretched the edges
+      // the membrane had no iteration left to correct: hang_corner n = 100, max stretch 1.71 against 1.50).
+      int least = -1;
+      double least_angle = 0.0;
+      for (int k = 0; k < stop.hinge_count; ++k) {
+        double angle = 0.0;
+        Vec3 grad[4];
+        if (dihedralAngleGradients(stop.hinges[k], x, &angle, grad) && (least < 0 || angle < least_angle)) {
+          least = k;
+          least_angle = angle;
+        }
+      }
+      if (least >= 0) stopHinge(stop.hinges[least], kOpenedFold, x, w, held_impulse);
+      opened_.push_back(t);
     }
-    if (!over_all) continue;
-    for (int k = 0; k < stop.hinge_count; ++k) stopHinge(stop.hinges[k], kMaxFold, x, w, held_impulse);
+    // The next pass looks at the opened triangles and their neighbours (each once), with fresh normals.
+    active_.clear();
+    for (const int t : opened_) {
+      for (int k = -1; k < stops_[t].hinge_count; ++k) {
+        const int u = k < 0 ? t : stops_[t].neighbours[k];
+        if (last_pass_[u] == pass) continue;
+        last_pass_[u] = pass;
+        active_.push_back(u);
+      }
+    }
+    for (const int t : active_) {
+      normals_[t] = normal(t);
+      for (int k = 0; k < stops_[t].hinge_count; ++k) normals_[stops_[t].neighbours[k]] = normal(stops_[t].neighbours[k]);
+    }
   }
 }
 

@@ -99,13 +99,15 @@ class BendingRigidityStage : public ConstraintStage {
   std::vector<double> lambda_;  // three per row (the vector constraints' components), iterations > 1
 };
 
-/// The fold stops of the free edge (fold_stops.h): hinges of the triangles with a boundary edge held at 90
-/// degrees at most, after the bending and before the strain triangles. Hard one-sided constraints, active only
-/// while violated (no multipliers).
+/// The fold stops (fold_stops.h): a triangle folded past 90 degrees over all its neighbours gets its least
+/// folded hinge opened to 85 degrees, once per substep after the iterations (before self-collision and the
+/// obstacle contacts), so that no later membrane or spring correction of the substep folds it back. Hard
+/// one-sided constraints, active only while violated (no multipliers).
 class FoldStopStage : public ConstraintStage {
  public:
   explicit FoldStopStage(FoldStops stops) : stops_(std::move(stops)) {}
   const char* name() const override { return "fold stops"; }
+  StagePhase phase() const override { return StagePhase::kAfterIterations; }
   std::size_t constraintCount() const override { return stops_.size(); }
   void solve(SolverState& state, const SubstepContext& context) override;
 

@@ -1,12 +1,15 @@
-// Fold stops (fold_stops.h): a triangle folded past 90 degrees over all its neighbours is opened to 90; folded
-// over one of them only (a hem, the end of a crease), or less, it is left alone.
+// Fold stops (fold_stops.h): a triangle folded past 90 degrees over all its neighbours gets its least folded
+// hinge opened to 85; folded over one of them only (a hem, the end of a crease), or less, it is left alone. And
+// the outcome in the solver: a cloth falling from a corner pin flips no triangle at any step.
 #include <sbd_cloth/core/bending_kernels.h>
+#include <sbd_cloth/core/cloth_solver.h>
 #include <sbd_cloth/core/fold_stops.h>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 namespace sbd_cloth {
@@ -38,22 +41,29 @@ double hingeAngle(const EdgeStencil& hinge, const std::vector<Vec3>& x) {
   return angle;
 }
 
-TEST(FoldStops, ATriangleFoldedOverBothNeighboursOpensToNinetyDegrees) {
+TEST(FoldStops, ATriangleFoldedOverBothNeighboursOpensItsLeastFoldedHinge) {
   FoldStops stops(fan(), MeshTopology(fan()));
   ASSERT_EQ(stops.stops().size(), 3u);
   EXPECT_EQ(stops.stops()[0].hinge_count, 2);  // T
   EXPECT_EQ(stops.stops()[1].hinge_count, 0);  // its neighbours have one hinge each
   EXPECT_EQ(stops.stops()[2].hinge_count, 0);
   const double w[5] = {1.0, 1.0, 1.0, 1.0, 1.0};
-  for (double degrees : {100.0, 150.0, 175.0}) {
-    std::vector<Vec3> x = folded(degrees * kDegree, degrees * kDegree);
-    for (int k = 0; k < 2; ++k) EXPECT_NEAR(hingeAngle(stops.stops()[0].hinges[k], x), degrees * kDegree, 1e-9);
+  for (const auto& [fold_d, fold_e] : {std::pair{100.0, 100.0}, std::pair{150.0, 120.0},
+                                       std::pair{120.0, 175.0}, std::pair{175.0, 175.0}}) {
+    std::vector<Vec3> x = folded(fold_d * kDegree, fold_e * kDegree);
+    EXPECT_NEAR(hingeAngle(stops.stops()[0].hinges[0], x), fold_d * kDegree, 1e-9);
+    EXPECT_NEAR(hingeAngle(stops.stops()[0].hinges[1], x), fold_e * kDegree, 1e-9);
     std::vector<Vec3> held(5, Vec3::Zero());
-    for (int pass = 0; pass < 10; ++pass) stops.solve(x.data(), w, held.data());
+    stops.solve(x.data(), w, held.data());
     const double a0 = hingeAngle(stops.stops()[0].hinges[0], x), a1 = hingeAngle(stops.stops()[0].hinges[1], x);
-    EXPECT_LE(std::min(a0, a1), 90.0 * kDegree + 1e-9) << degrees << " degrees: no longer flipped over both";
-    EXPECT_LT(std::max(a0, a1), 105.0 * kDegree) << degrees;  // the other one may stay a little over
-    EXPECT_GT(std::min(a0, a1), 80.0 * kDegree) << degrees << " degrees: opened to about 90, not flat";
+    const std::string label = std::to_string(fold_d) + " and " + std::to_string(fold_e) + " degrees";
+    // No longer flipped over both, opened to about 85 degrees, not flat; the more folded hinge stays folded.
+    EXPECT_LT(std::min(a0, a1), 90.0 * kDegree) << label;
+    EXPECT_GT(std::min(a0, a1), 75.0 * kDegree) << label;
+    EXPECT_GT(std::max(a0, a1), 90.0 * kDegree) << label;
+    const Vec3 n = (x[1] - x[0]).cross(x[2] - x[0]);
+    const Vec3 nd = (x[0] - x[1]).cross(x[3] - x[1]), ne = (x[1] - x[2]).cross(x[4] - x[2]);
+    EXPECT_FALSE(n.dot(nd) < 0.0 && n.dot(ne) < 0.0) << label << ": the normals point against both neighbours";
   }
 }
 
@@ -92,6 +102,32 @@ TEST(FoldStops, EveryTriangleWithTwoOrThreeNeighboursHasAStop) {
     const auto& neighbours = topology.triangleNeighbours(t);
     const int count = 3 - static_cast<int>(std::count(neighbours.begin(), neighbours.end(), -1));
     EXPECT_EQ(stops.stops()[t].hinge_count, count >= 2 ? count : 0) << "triangle " << t;
+  }
+}
+
+// hang_corner (docs/results.md): a 1 m cloth lying flat, pinned at one corner, falls and swings down at the
+// default options. Before the stops ran after the iterations (and opened the least folded hinge), 1-3
+// triangles were flipped at the worst step: at the pin patch's rim and on the free edge.
+TEST(FoldStops, AClothFallingFromACornerFlipsNoTriangleAtAnyStep) {
+  for (const int n : {25, 50}) {
+    GridSpec grid;
+    grid.nx = grid.ny = n;
+    grid.origin = Vec3(0, 0, 1);
+    const ClothMesh mesh = makeGridMesh(grid);
+    ClothSolver solver(mesh, SolverOptions{});
+    solver.pin(0);
+    int worst = 0, worst_step = -1;
+    for (int step = 0; step < 120; ++step) {  // 2 s at 60 Hz
+      const int degenerate = solver.step(1.0 / 60.0).degenerate_triangles;
+      if (degenerate > worst) {
+        worst = degenerate;
+        worst_step = step;
+      }
+    }
+    EXPECT_EQ(worst, 0) << n << " x " << n << ": " << worst << " flipped or collapsed triangles at step "
+                        << worst_step;
+    // It did fall and swing: the far corner is at least half a metre below the pin.
+    EXPECT_LT(solver.positions()[n * n - 1].z(), 1.0 - 0.5);
   }
 }
 

@@ -356,9 +356,10 @@ TEST(ClothSolver, NonFiniteStepIsRolledBackAndReported) {
 }
 
 // The stage list of constraint_stage.h: bending first, the strain triangles last among the iterated stages,
-// self-collision and then the obstacle contacts once per substep after them; counts come from the stages.
+// the fold stops, self-collision and then the obstacle contacts once per substep after them; counts come from
+// the stages.
 TEST(ClothSolver, StagesRunInTheDocumentedOrder) {
-  const std::vector<std::string> after = {"bending rigidity", "fold stops", "strain triangles", "self-collision",
+  const std::vector<std::string> after = {"bending rigidity", "strain triangles", "fold stops", "self-collision",
                                           "obstacle contacts"};
   auto with = [&](const char* bending) {
     std::vector<std::string> names{bending};
@@ -378,15 +379,15 @@ TEST(ClothSolver, StagesRunInTheDocumentedOrder) {
     std::size_t bending = 0;
     for (const ConstraintStage* stage : solver.stages()) {
       actual.emplace_back(stage->name());
-      // The bending model's stages come before the rigidity and the fold stops (which bendingConstraintCount()
-      // leaves out).
+      // The bending model's stages come before the rigidity (which bendingConstraintCount() leaves out).
       if (actual.size() < names.size() - 4) bending += stage->constraintCount();
       EXPECT_EQ(stage->phase() == StagePhase::kAfterIterations,
-                actual.back() == "self-collision" || actual.back() == "obstacle contacts");
+                actual.back() == "fold stops" || actual.back() == "self-collision" ||
+                    actual.back() == "obstacle contacts");
     }
     EXPECT_EQ(actual, names) << bendingModelName(model);
     EXPECT_EQ(bending, solver.bendingConstraintCount()) << bendingModelName(model);
-    EXPECT_EQ(solver.stages()[names.size() - 3]->constraintCount(), solver.constraintCount());
+    EXPECT_EQ(solver.stages()[names.size() - 4]->constraintCount(), solver.constraintCount());
   }
 }
 

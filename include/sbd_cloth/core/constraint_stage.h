@@ -14,9 +14,11 @@
 //   2. "strain triangles" (iterated; StrainTriangleStage: SBD Green strain in SIMD batches of four
 //      vertex-disjoint triangles, or the normalised variants one triangle at a time, colour by colour). Last
 //      among the iterated stages, so that the membrane has the last word in every iteration;
-//   3. "self-collision" (once per substep after the iterations; SelfCollisionStage, whose broad phase runs
+//   3. "fold stops" (once per substep after the iterations; FoldStopStage: no triangle leaves the substep
+//      folded over all its neighbours, fold_stops.h);
+//   4. "self-collision" (once per substep after the iterations; SelfCollisionStage, whose broad phase runs
 //      once per step before the substeps);
-//   4. "obstacle contacts" (once per substep after the iterations; ObstacleContactStage: obstacles moving
+//   5. "obstacle contacts" (once per substep after the iterations; ObstacleContactStage: obstacles moving
 //      along pose targets, friction relative to their surfaces).
 // Adding a stage: derive from ConstraintStage in src/core (private
 // header src/core/stages.h or a new one), keep its multipliers and colouring inside it, reset the multipliers
@@ -95,8 +97,8 @@ struct SubstepContext {
 
 /// When in the substep a stage runs.
 enum class StagePhase {
-  kIterated,         ///< inside the iteration loop, once per iteration (bending, strain, self-collision)
-  kAfterIterations,  ///< once per substep after the iterations (obstacle contact: projection + friction)
+  kIterated,         ///< inside the iteration loop, once per iteration (bending, rigidity, strain)
+  kAfterIterations,  ///< once per substep after the iterations (fold stops, self-collision, obstacle contact)
 };
 
 class ConstraintStage {

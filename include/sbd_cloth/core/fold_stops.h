@@ -1,17 +1,22 @@
 // Fold stops: no triangle folds over all of its neighbours.
 //
 // A triangle flipped against every neighbour (its normal against all of theirs: each of its hinges folded past
-// 90 degrees) is what hang_corner counts as flipped. On the free edge a triangle has only two neighbours, and
-// when the edge whips during a swing or a fall a single boundary triangle folds over both (every flip of
-// hang_corner at n = 25 and 50, most at 100). Neither the membrane (SBD's Green strain does not see a
+// 90 degrees) is what hang_corner counts as flipped. Where it happens (docs/algorithm.md, "Fold stops"): on
+// the free edge, where a boundary triangle has only two neighbours and a whipping edge folds one over both;
+// beside a pin patch, where the triangle with two held corners hangs over the patch's rim and its free corner
+// swings under it; and, at 100 x 100, inside crumples. Neither the membrane (SBD's Green strain does not see a
 // reflection) nor the bending rigidity stops it: folding one cell costs about G pi^2 / 2 whatever the cell
 // size, less than the kinetic energy of the whipping edge.
 // A stop watches one triangle with two or three neighbours. It acts only while every one of its hinges
 // (interior edges) is folded past 90 degrees, the dihedral angle phi (0 = flat, pi = folded onto itself)
-// measured with Mueller et al. 2007's gradients ("Position Based Dynamics", appendix A): it then projects each
-// hinge back to phi = pi / 2 as a hard constraint. A crease, a hem or a fold of the cloth in half folds a
-// triangle over one of its neighbours (two on a zig-zag line), never over all three, so none of these is
-// touched; below the threshold the stops cost one normal per triangle and a dot product per hinge.
+// measured with Mueller et al. 2007's gradients ("Position Based Dynamics", appendix A): it then projects the
+// least folded hinge back to kOpenedFold as a hard constraint, which unflips the triangle with the smallest
+// move, and looks again (kMaxPasses) at what it opened. The stops run once per substep after the iterations,
+// so that no membrane or spring correction of the same substep folds the triangle back (run inside the
+// iterations, before the strain triangles, they left 1-2 flipped triangles at every n). A crease, a hem or a
+// fold of the cloth in half folds a triangle over one of its neighbours (two on a zig-zag line), never over
+// all three, so none of these is touched; below the threshold the stops cost one normal per triangle and a dot
+// product per hinge.
 #pragma once
 
 #include <sbd_cloth/core/bending.h>
@@ -33,6 +38,11 @@ class FoldStops {
  public:
   /// The largest fold of every hinge of a triangle at once, rad.
   static constexpr double kMaxFold = 1.5707963267948966;
+  /// The angle a stop opens a hinge to, rad (85 degrees): a margin below kMaxFold, so that the projection's
+  /// rounding does not leave the normals just past perpendicular.
+  static constexpr double kOpenedFold = 1.4835298641951802;
+  /// Passes of solve() at most (each over the triangles the previous one opened and their neighbours).
+  static constexpr int kMaxPasses = 4;
 
   /// A stop for every triangle with two or three neighbours across manifold edges.
   FoldStops(const ClothMesh& mesh, const MeshTopology& topology);
@@ -43,7 +53,8 @@ class FoldStops {
   std::size_t size() const { return size_; }
 
   /// Opens the hinges of every triangle folded past kMaxFold over all its neighbours to kMaxFold (one
-  /// projection each); held vertices (w = 0) stay and get the impulse grad C * dlambda in held_impulse.
+  /// projection each), then looks again at the opened triangles and their neighbours, up to kMaxPasses
+  /// passes; held vertices (w = 0) stay and get the impulse grad C * dlambda in held_impulse.
   void solve(Vec3* x, const double* inverse_masses, Vec3* held_impulse);
 
  private:
@@ -51,6 +62,9 @@ class FoldStops {
   std::vector<FoldStop> stops_;
   std::size_t size_ = 0;
   std::vector<Vec3> normals_;  // scratch: the current unnormalised triangle normals
+  std::vector<int> active_;    // scratch: the triangles a pass looks at
+  std::vector<int> opened_;    // scratch: the triangles a pass opened
+  std::vector<int> last_pass_; // scratch per triangle: the last pass that queued it for the next
 };
 
 }  // namespace sbd_cloth
