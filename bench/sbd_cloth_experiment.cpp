@@ -11,7 +11,8 @@
 //                        [--presets cotton_shirting,denim,...] [--seconds 3] [--rate 60]
 //                        [--savings-level 4] [--mesh-dir DIR] [--out DIR] [--json] [--compression-springs]
 //                        [--substeps 10] [--spring-compliance 1e-4] [--bending-rigidity 5e-6]
-// The meshes experiment reads disc.obj and hexagon_uv.obj from --mesh-dir, by default the package's share
+// The meshes experiment reads disc.obj and hexagon_uv.obj from --mesh-dir (and builds a jittered and a
+// quad-triangulated square itself), by default the package's share
 // directory next to the executable (<prefix>/share/sbd_cloth/meshes for <prefix>/lib/sbd_cloth/), where the build
 // copies them (devel space) and `catkin_make install` installs them: no path of the source tree is compiled in.
 // --experiment self_collision (not in the default list, it has its own fixed scenes and durations): the fold
@@ -30,6 +31,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -235,6 +237,67 @@ Scene meshScene(std::string directory, const std::string& file) {
     if (x[v].x() > x[right].x()) right = static_cast<VertexIndex>(v);
   }
   scene.pins = {right};
+  return scene;
+}
+
+/// A 1 m square of n x n vertices lying flat at z = 1, vertex (i, j) = j n + i, with `quads` (each quad (a, b,
+/// c, d) split into (a, b, c) and (a, c, d), as an OBJ loader triangulates a quad mesh: every diagonal the same
+/// way) or, jittered, the interior vertices moved by up to `jitter` cell sizes along x and y (a fixed
+/// sequence of std::minstd_rand, whose output the standard fixes) and pulled back by halves wherever a
+/// triangle would keep less than 4 % of a cell's half area: slivers down to that.
+ClothMesh generatedSquare(int n, double jitter) {
+  const double cell = 1.0 / (n - 1);
+  std::vector<double> xyz;
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) xyz.insert(xyz.end(), {i * cell, j * cell, 1.0});
+  }
+  std::vector<int> triangles;
+  for (int j = 0; j + 1 < n; ++j) {
+    for (int i = 0; i + 1 < n; ++i) {
+      const int a = j * n + i, b = a + 1, c = a + n + 1, d = a + n;
+      triangles.insert(triangles.end(), {a, b, c, a, c, d});
+    }
+  }
+  if (jitter > 0.0) {
+    std::minstd_rand random(15);
+    auto unit = [&random] {  // uniform in [-1, 1]
+      return 2.0 * static_cast<double>(random() - std::minstd_rand::min()) /
+                 static_cast<double>(std::minstd_rand::max() - std::minstd_rand::min()) -
+             1.0;
+    };
+    std::vector<double> rest = xyz;
+    auto smallest_area = [&](const std::vector<double>& p) {
+      double smallest = 1.0;
+      for (std::size_t t = 0; t < triangles.size(); t += 3) {
+        const double* a = &p[3 * triangles[t]];
+        const double* b = &p[3 * triangles[t + 1]];
+        const double* c = &p[3 * triangles[t + 2]];
+        const double area = 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
+        smallest = std::min(smallest, area / (0.5 * cell * cell));
+      }
+      return smallest;
+    };
+    for (int j = 1; j + 1 < n; ++j) {
+      for (int i = 1; i + 1 < n; ++i) {
+        const int v = j * n + i;
+        const double dx = jitter * cell * unit(), dy = jitter * cell * unit();
+        for (double scale = 1.0; scale > 1e-3; scale *= 0.5) {
+          xyz[3 * v] = rest[3 * v] + scale * dx;
+          xyz[3 * v + 1] = rest[3 * v + 1] + scale * dy;
+          if (smallest_area(xyz) >= 0.04) break;
+          xyz[3 * v] = rest[3 * v];
+          xyz[3 * v + 1] = rest[3 * v + 1];
+        }
+      }
+    }
+  }
+  return sbd_cloth::makeInlineMesh(xyz, triangles, {}, jitter > 0.0 ? "jittered" : "quads");
+}
+
+/// The generated squares of the meshes experiment, hung from the middle of their x = 1 edge.
+Scene generatedScene(const std::string& name, int n, double jitter) {
+  Scene scene{name, generatedSquare(n, jitter), {}, {}, n};
+  scene.pins = {(n / 2) * n + n - 1};
   return scene;
 }
 
@@ -509,14 +572,19 @@ void materialExperiment(const Options& options, Reporter& report) {
 void meshesExperiment(const Options& options, Reporter& report) {
   report.section("meshes: non-grid meshes hanging from a boundary vertex (paper Fig. 7)",
                  {"max stretch (run)", "degenerate (run)"});
-  for (const char* file : {"disc.obj", "hexagon_uv.obj"}) {
-    const Scene scene = meshScene(options.mesh_dir, file);
+  std::vector<Scene> scenes;
+  for (const char* file : {"disc.obj", "hexagon_uv.obj"}) scenes.push_back(meshScene(options.mesh_dir, file));
+  // 25 x 25, the interior jittered by up to 0.45 cells (slivers down to 4 % of a half cell), and a quad grid
+  // triangulated along one diagonal.
+  scenes.push_back(generatedScene("jittered_25", 25, 0.45));
+  scenes.push_back(generatedScene("quads_25", 25, 0.0));
+  for (const Scene& scene : scenes) {
     for (BendingModel model : options.models) {
-      Row row{"meshes", modelName(model),         file,
-              0,        scene.mesh.vertexCount(), simulate(scene, modelOptions(model, options), options),
+      Row row{"meshes", modelName(model),         scene.name,
+              scene.n,  scene.mesh.vertexCount(), simulate(scene, modelOptions(model, options), options),
               {}};
       row.extra = {{"max_stretch_run", row.run.max_stretch_run}, {"degenerate_run", row.run.degenerate_run}};
-      const std::string stem = std::string(file).substr(0, std::string(file).rfind('.'));
+      const std::string stem = scene.name.substr(0, scene.name.rfind('.'));
       writeShape(options, "meshes_" + row.model + "_" + stem, scene, row.run);
       report.add(row);
     }
