@@ -39,7 +39,7 @@ FoldStops::FoldStops(const ClothMesh& mesh, const MeshTopology& topology)
       ++stop.hinge_count;
     }
     if (stop.hinge_count < 2) stop.hinge_count = 0;  // a corner triangle can fold over its one neighbour
-    size_ += stop.hinge_count > 0 ? 1 : 0;
+    if (stop.hinge_count > 0) watched_.push_back({static_cast<int>(t), stop.neighbours[0]});
   }
 }
 
@@ -59,48 +59,63 @@ void stopHinge(const EdgeStencil& hinge, double limit, Vec3* x, const double* w,
 
 }  // namespace
 
-void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse) {
-  // A hinge is folded past 90 degrees exactly when the two (consistently oriented) normals point apart.
-  auto normal = [&](std::size_t t) {
-    const Triangle& tri = triangles_[t];
-    return (x[tri[1]] - x[tri[0]]).cross(x[tri[2]] - x[tri[0]]);
-  };
-  for (std::size_t t = 0; t < triangles_.size(); ++t) normals_[t] = normal(t);
-  // Opening one triangle moves vertices of its neighbours, and one linearised projection per hinge may leave
-  // a sharp fold a little past 90 degrees: repeat over the triangles that were opened (and their neighbours)
-  // until none is folded over all of its neighbours, at most kMaxPasses times.
-  active_.clear();
-  for (std::size_t t = 0; t < stops_.size(); ++t) {
-    if (stops_[t].hinge_count > 0) active_.push_back(static_cast<int>(t));
+bool FoldStops::foldedOverAll(int t) const {
+  const FoldStop& stop = stops_[t];
+  if (stop.hinge_count == 0) return false;
+  for (int k = 0; k < stop.hinge_count; ++k) {
+    if (!(normals_[t].dot(normals_[stop.neighbours[k]]) < 0.0)) return false;
   }
-  std::fill(last_pass_.begin(), last_pass_.end(), -1);
-  for (int pass = 0; pass < kMaxPasses && !active_.empty(); ++pass) {
-    opened_.clear();
-    for (const int t : active_) {
-      const FoldStop& stop = stops_[t];
-      if (stop.hinge_count == 0) continue;
-      bool over_all = true;
-      for (int k = 0; k < stop.hinge_count && over_all; ++k) {
-        over_all = normals_[t].dot(normals_[stop.neighbours[k]]) < 0.0;
-      }
-      if (!over_all) continue;
-      // Unfolding one hinge to below 90 degrees is enough to unflip the triangle: the least folded one, the
-      // smallest move (opening every hinge also moved the vertices beside a pin patch, and stretched the edges
-      // the membrane had no iteration left to correct: hang_corner n = 100, max stretch 1.71 against 1.50).
-      int least = -1;
-      double least_angle = 0.0;
-      for (int k = 0; k < stop.hinge_count; ++k) {
-        double angle = 0.0;
-        Vec3 grad[4];
-        if (dihedralAngleGradients(stop.hinges[k], x, &angle, grad) && (least < 0 || angle < least_angle)) {
-          least = k;
-          least_angle = angle;
-        }
-      }
-      if (least >= 0) stopHinge(stop.hinges[least], kOpenedFold, x, w, held_impulse);
-      opened_.push_back(t);
+  return true;
+}
+
+void FoldStops::open(int t, Vec3* x, const double* w, Vec3* held_impulse) {
+  // Unfolding one hinge to below 90 degrees is enough to unflip the triangle: the least folded one, the
+  // smallest move (opening every hinge also moved the vertices beside a pin patch, and stretched the edges the
+  // membrane had no iteration left to correct: hang_corner n = 100, max stretch 1.71 against 1.50).
+  const FoldStop& stop = stops_[t];
+  int least = -1;
+  double least_angle = 0.0;
+  for (int k = 0; k < stop.hinge_count; ++k) {
+    double angle = 0.0;
+    Vec3 grad[4];
+    if (dihedralAngleGradients(stop.hinges[k], x, &angle, grad) && (least < 0 || angle < least_angle)) {
+      least = k;
+      least_angle = angle;
     }
-    // The next pass looks at the opened triangles and their neighbours (each once), with fresh normals.
+  }
+  if (least >= 0) stopHinge(stop.hinges[least], kOpenedFold, x, w, held_impulse);
+  opened_.push_back(t);
+}
+
+void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse) {
+  // A hinge is folded past 90 degrees exactly when the two (consistently oriented) normals point apart. The
+  // sweep over every triangle is the stops' whole cost while nothing is folded, so it runs on flat arrays: the
+  // normals, then the first neighbour of each watched triangle (almost always on the same side, which ends the
+  // test).
+  const std::size_t count = triangles_.size();
+  if (count == 0) return;
+  const double* p = x[0].data();
+  double* normal = normals_[0].data();
+  for (std::size_t t = 0; t < count; ++t) {
+    const Triangle& tri = triangles_[t];
+    const double* a = p + 3 * static_cast<std::size_t>(tri[0]);
+    const double* b = p + 3 * static_cast<std::size_t>(tri[1]);
+    const double* c = p + 3 * static_cast<std::size_t>(tri[2]);
+    const double u0 = b[0] - a[0], u1 = b[1] - a[1], u2 = b[2] - a[2];
+    const double v0 = c[0] - a[0], v1 = c[1] - a[1], v2 = c[2] - a[2];
+    normal[3 * t] = u1 * v2 - u2 * v1;
+    normal[3 * t + 1] = u2 * v0 - u0 * v2;
+    normal[3 * t + 2] = u0 * v1 - u1 * v0;
+  }
+  opened_.clear();
+  for (const auto& [t, first_neighbour] : watched_) {
+    if (normals_[t].dot(normals_[first_neighbour]) < 0.0 && foldedOverAll(t)) open(t, x, w, held_impulse);
+  }
+  // Opening one triangle moves vertices of its neighbours, and one linearised projection may leave a sharp fold
+  // still past 90 degrees: look again at the opened triangles and their neighbours (each once, with fresh
+  // normals) until none is folded over all of its neighbours, at most kMaxPasses passes in all.
+  std::fill(last_pass_.begin(), last_pass_.end(), -1);
+  for (int pass = 1; pass < kMaxPasses && !opened_.empty(); ++pass) {
     active_.clear();
     for (const int t : opened_) {
       for (int k = -1; k < stops_[t].hinge_count; ++k) {
@@ -110,9 +125,17 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse) {
         active_.push_back(u);
       }
     }
+    auto refresh = [&](int t) {
+      const Triangle& tri = triangles_[t];
+      normals_[t] = (x[tri[1]] - x[tri[0]]).cross(x[tri[2]] - x[tri[0]]);
+    };
     for (const int t : active_) {
-      normals_[t] = normal(t);
-      for (int k = 0; k < stops_[t].hinge_count; ++k) normals_[stops_[t].neighbours[k]] = normal(stops_[t].neighbours[k]);
+      refresh(t);
+      for (int k = 0; k < stops_[t].hinge_count; ++k) refresh(stops_[t].neighbours[k]);
+    }
+    opened_.clear();
+    for (const int t : active_) {
+      if (foldedOverAll(t)) open(t, x, w, held_impulse);
     }
   }
 }

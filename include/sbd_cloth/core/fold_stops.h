@@ -15,8 +15,8 @@
 // so that no membrane or spring correction of the same substep folds the triangle back (run inside the
 // iterations, before the strain triangles, they left 1-2 flipped triangles at every n). A crease, a hem or a
 // fold of the cloth in half folds a triangle over one of its neighbours (two on a zig-zag line), never over
-// all three, so none of these is touched; below the threshold the stops cost one normal per triangle and a dot
-// product per hinge.
+// all three, so none of these is touched; below the threshold the stops cost one normal and about one dot
+// product per triangle (hang_corner 100 x 100: about 5 % of the step).
 #pragma once
 
 #include <sbd_cloth/core/bending.h>
@@ -50,17 +50,22 @@ class FoldStops {
   /// One per triangle, indexed by triangle; hinge_count 0 where the triangle has no stop.
   const std::vector<FoldStop>& stops() const { return stops_; }
   /// Triangles with a stop.
-  std::size_t size() const { return size_; }
+  std::size_t size() const { return watched_.size(); }
 
-  /// Opens the hinges of every triangle folded past kMaxFold over all its neighbours to kMaxFold (one
-  /// projection each), then looks again at the opened triangles and their neighbours, up to kMaxPasses
-  /// passes; held vertices (w = 0) stay and get the impulse grad C * dlambda in held_impulse.
+  /// Opens the least folded hinge of every triangle folded past kMaxFold over all its neighbours to
+  /// kOpenedFold (one projection), then looks again at the opened triangles and their neighbours, up to
+  /// kMaxPasses passes in all; held vertices (w = 0) stay and get the impulse grad C * dlambda in held_impulse.
   void solve(Vec3* x, const double* inverse_masses, Vec3* held_impulse);
 
  private:
+  /// Whether triangle t has a stop and its normal (normals_) points against every neighbour's.
+  bool foldedOverAll(int t) const;
+  /// Projects t's least folded hinge to kOpenedFold and records t in opened_.
+  void open(int t, Vec3* x, const double* w, Vec3* held_impulse);
+
   std::vector<Triangle> triangles_;
   std::vector<FoldStop> stops_;
-  std::size_t size_ = 0;
+  std::vector<std::array<int, 2>> watched_;  // the triangles with a stop, ascending, and their first neighbour
   std::vector<Vec3> normals_;  // scratch: the current unnormalised triangle normals
   std::vector<int> active_;    // scratch: the triangles a pass looks at
   std::vector<int> opened_;    // scratch: the triangles a pass opened
