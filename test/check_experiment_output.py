@@ -49,7 +49,7 @@ def main():
             if not all(isinstance(row[k], (int, float)) for k in COMMON[2:]):
                 fail("non-numeric field in %s" % row)
         expected = {"hang_corner": len(SIZES) * len(MODELS), "drape": len(SIZES) * len(MODELS),
-                    "lod_savings": 2 * len(SIZES), "material": 5 * (len(MODELS) - 1), "meshes": 2 * len(MODELS),
+                    "lod_savings": 2 * len(SIZES), "material": 5 * (len(MODELS) - 1), "meshes": 4 * len(MODELS),
                     "drape_spread": len(MODELS), "cantilever": 4 * len(SIZES) * len(PRESETS),
                     "drape_meter": len(SIZES) * len(PRESETS)}
         for experiment, count in expected.items():
@@ -89,8 +89,11 @@ def main():
         for l, a in zip(lod, adaptive):
             if not l["springs"] < a["springs"]:
                 fail("lod_savings: lod has %d springs, adaptive %d" % (l["springs"], a["springs"]))
-        if sorted({r["mesh"] for r in of("meshes")}) != ["disc.obj", "hexagon_uv.obj"]:
+        if sorted({r["mesh"] for r in of("meshes")}) != ["disc.obj", "hexagon_uv.obj", "jittered_25", "quads_25"]:
             fail("meshes: %s" % {r["mesh"] for r in of("meshes")})
+        for row in of("meshes"):
+            if row["mesh"] in ("jittered_25", "quads_25") and row["vertices"] != 625:
+                fail("meshes %s has %d vertices" % (row["mesh"], row["vertices"]))
 
         shape = os.path.join(out, "hang_corner_lod_n8.obj")
         if not os.path.exists(shape):
