@@ -70,6 +70,15 @@ bool sweptBoxesApart(const Vec3* const x[4], const Vec3* const previous[4], int 
          ((lo_b.array() - hi_a.array()).maxCoeff() > thickness);
 }
 
+/// True when the line through p and q passes inside triangle (a, b, c) (the signs of the three tetrahedra's
+/// volumes agree, Ericson, "Real-Time Collision Detection", 5.3.4); with p and q on opposite sides of its plane
+/// the segment then pierces the triangle.
+bool lineThroughTriangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 d = q - p;
+  const double u = d.dot((b - p).cross(c - p)), v = d.dot((c - p).cross(a - p)), w = d.dot((a - p).cross(b - p));
+  return (u > 0.0 && v > 0.0 && w > 0.0) || (u < 0.0 && v < 0.0 && w < 0.0);
+}
+
 double pointTriangleDistance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
   Vec3 weights;
   return (p - closestPointOnTriangle(p, a, b, c, &weights)).norm();
@@ -252,6 +261,13 @@ SelfCollision::SelfCollision(const std::vector<Triangle>& triangles, const MeshT
   }
   buildRestFilter();
   buildHierarchy();
+  neighbour_offsets_.assign(1, 0);
+  for (std::size_t v = 0; v < rest_positions_.size(); ++v) {
+    const auto range = topology.neighbours(static_cast<VertexIndex>(v));
+    neighbours_.insert(neighbours_.end(), range.first, range.second);
+    neighbour_offsets_.push_back(static_cast<int>(neighbours_.size()));
+  }
+  tangled_.assign(rest_positions_.size(), 0);
   // Room for the re-found vertices and for as many candidates as the budget allows, so that stepping does
   // not allocate (reserved, not touched: the memory in use grows with the candidates).
   left_.reserve(rest_positions_.size());
@@ -428,6 +444,12 @@ void SelfCollision::updateTilts() {
   triangle_altitude_.resize(triangles_.size());
   triangle_rest_longest_.resize(triangles_.size());
   torn_.assign(triangles_.size(), 0);
+  edge_torn_.assign(edges_.size(), 0);
+  edge_torn_limit2_.resize(edges_.size());
+  for (std::size_t e = 0; e < edges_.size(); ++e) {
+    const double limit = kTornStretch * (rest_positions_[edges_[e].a] - rest_positions_[edges_[e].b]).norm();
+    edge_torn_limit2_[e] = limit * limit;
+  }
   for (std::size_t t = 0; t < triangles_.size(); ++t) {
     const Vec3 &a = rest_positions_[triangles_[t][0]], &b = rest_positions_[triangles_[t][1]],
                &c = rest_positions_[triangles_[t][2]];
@@ -473,6 +495,7 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
   last_velocity_ = velocities;
   fixed_.resize(n);
   for (std::size_t v = 0; v < n; ++v) fixed_[v] = inverse_masses[v] > 0.0 ? 0 : 1;
+  adaptBudget();
   pair_tests_ = 0;
   exhausted_ = false;
   step_start_ += last_step_;
@@ -481,15 +504,66 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
   // vertex is still within the slack of the path predicted then.
   if (!rebuild && builds_ > 0 && origin_.size() == n && horizon_end_ >= step_start_ + dt * (1.0 - 1e-9)) {
     findLeftVertices(positions, step_start_);
-    if (left_.empty()) return;
+    if (!left_.empty() && left_.size() * 4 <= n) findCandidates(positions, velocities, step_start_, left_);
     if (left_.size() * 4 <= n) {
-      findCandidates(positions, velocities, step_start_, left_);
+      findTangles(positions);
       return;
     }
   }
   horizon_end_ = step_start_ + kHorizonSteps * dt;
   left_.clear();
   findCandidates(positions, velocities, step_start_, left_);
+  findTangles(positions);
+}
+
+// Untangling, after Baraff, Witkin and Kass 2003 ("Untangling cloth", SIGGRAPH): a cloth that got through
+// itself (a grasp teleported by metres, a triangle torn past kTornStretch and back, a budget that ran out) is
+// held in that state by contacts that keep each primitive on the side it is on: the two ends of an edge that
+// pierces a triangle are each kept off it on their own sides, so the edge stays through it and the cloth stays
+// stretched and knotted. Baraff et al. find the intersection regions and let their vertices pass back. Here,
+// more cheaply, the piercing edges among the candidates are found once per step (the edges of each candidate
+// vertex whose other end is on the other side of the triangle's plane, then a segment-triangle test); the ends
+// of each and the corners of its triangle are flagged, and for that step the contacts between two primitives
+// that both have a flagged vertex are skipped. The strain and bending constraints then pull the pierced
+// patches apart; as the intersection line moves, the next edges are found and freed in turn. Contacts of the
+// flagged vertices with the rest of the cloth still act, and a cloth without intersections is not affected.
+// (Skipping only the contacts of each edge with its own triangle left a teleported cloth with 10-16
+// intersecting pairs after 10 s; the flagged patches untangle it completely.)
+void SelfCollision::findTangles(const std::vector<Vec3>& x) {
+  if (piercing_edges_ > 0) std::fill(tangled_.begin(), tangled_.end(), 0);
+  piercing_edges_ = 0;
+  for (const std::uint64_t key : vertex_triangle_) {
+    const int v = firstOf(key);
+    const Triangle& tri = triangles_[secondOf(key)];
+    const Vec3 &a = x[tri[0]], &b = x[tri[1]], &c = x[tri[2]];
+    const Vec3 normal = (b - a).cross(c - a);
+    const double side = normal.dot(x[v] - a);
+    if (side == 0.0) continue;
+    for (int k = neighbour_offsets_[v]; k < neighbour_offsets_[v + 1]; ++k) {
+      const int u = neighbours_[k];
+      // Only an edge whose other end is on the other side of the plane can pierce the triangle.
+      if (!(side * normal.dot(x[u] - a) < 0.0) || u == tri[0] || u == tri[1] || u == tri[2]) continue;
+      if (!lineThroughTriangle(x[v], x[u], a, b, c)) continue;
+      ++piercing_edges_;  // found from each end that is a candidate of the triangle
+      for (const int w : {v, u, tri[0], tri[1], tri[2]}) tangled_[w] = 1;
+    }
+  }
+}
+
+void SelfCollision::adaptBudget() {
+  const double n = budget_scale_ * static_cast<double>(rest_positions_.size());
+  if (exhausted_) {
+    budget_scale_ = std::max(kMinBudgetScale, 0.5 * budget_scale_);
+    calm_steps_ = 0;
+  } else if (static_cast<double>(pair_tests_) < 0.5 * kPairTestsPerVertexSecond * last_step_ * n &&
+             static_cast<double>(vertex_triangle_.size() + edge_edge_.size()) < 0.5 * kCandidatesPerVertex * n) {
+    if (budget_scale_ < 1.0 && ++calm_steps_ >= kCalmStepsToGrow) {
+      budget_scale_ = std::min(1.0, 2.0 * budget_scale_);
+      calm_steps_ = 0;
+    }
+  } else {
+    calm_steps_ = 0;
+  }
 }
 
 void SelfCollision::findLeftVertices(const std::vector<Vec3>& positions, double time) {
@@ -646,7 +720,9 @@ void SelfCollision::refit() {
     }
     for (int i = node.edge_begin; i < node.edge_end; ++i) {
       const Edge& edge = edges_[owned_edges_[i]];
-      if (edgeTorn(edge)) continue;
+      // Each edge is owned by one leaf, so every refit sets every edge's flag (read by emitEdgeEdge()).
+      edge_torn_[owned_edges_[i]] = edgeTorn(owned_edges_[i]) ? 1 : 0;
+      if (edge_torn_[owned_edges_[i]]) continue;
       node.lo = node.lo.cwiseMin(box_lo_[edge.a]).cwiseMin(box_lo_[edge.b]);
       node.hi = node.hi.cwiseMax(box_hi_[edge.a]).cwiseMax(box_hi_[edge.b]);
     }
@@ -792,10 +868,10 @@ void SelfCollision::emitEdgeEdge(int e, int f) {
   if (local_ && !(is_left_[a.a] || is_left_[a.b] || is_left_[b.a] || is_left_[b.b])) return;
   if (a.a == b.a || a.a == b.b || a.b == b.a || a.b == b.b) return;
   if (fixed_[a.a] && fixed_[a.b] && fixed_[b.a] && fixed_[b.b]) return;
-  if (edgeTorn(a) || edgeTorn(b)) return;
   const Vec3 lo_a = box_lo_[a.a].cwiseMin(box_lo_[a.b]), hi_a = box_hi_[a.a].cwiseMax(box_hi_[a.b]);
   const Vec3 lo_b = box_lo_[b.a].cwiseMin(box_lo_[b.b]), hi_b = box_hi_[b.a].cwiseMax(box_hi_[b.b]);
   if ((lo_a.array() > hi_b.array()).any() || (lo_b.array() > hi_a.array()).any()) return;
+  if (edge_torn_[e] || edge_torn_[f]) return;
   if (std::binary_search(near_edges_.begin() + near_edge_offsets_[e], near_edges_.begin() + near_edge_offsets_[e + 1],
                          f) ||
       !spendPairTest()) {
@@ -840,6 +916,8 @@ int SelfCollision::solve(std::vector<Vec3>* positions, const std::vector<Vec3>& 
     const double w[4] = {inverse_masses[v], inverse_masses[tri[0]], inverse_masses[tri[1]],
                          inverse_masses[tri[2]]};
     if (w[0] + w[1] + w[2] + w[3] == 0.0) continue;
+    const VertexIndex vertex = v;
+    if (piercing_edges_ > 0 && holdsTangle(&vertex, 1, tri.data(), 3)) continue;
     Vec3* const xs[4] = {&x[v], &x[tri[0]], &x[tri[1]], &x[tri[2]]};
     const Vec3* const ps[4] = {&previous[v], &previous[tri[0]], &previous[tri[1]], &previous[tri[2]]};
     contacts += solveVertexTriangleContact(xs, ps, w, thickness_, friction) ? 1 : 0;
@@ -849,6 +927,8 @@ int SelfCollision::solve(std::vector<Vec3>* positions, const std::vector<Vec3>& 
     const Edge& f = edges_[secondOf(key)];
     const double w[4] = {inverse_masses[e.a], inverse_masses[e.b], inverse_masses[f.a], inverse_masses[f.b]};
     if (w[0] + w[1] + w[2] + w[3] == 0.0) continue;
+    const VertexIndex first[2] = {e.a, e.b}, second[2] = {f.a, f.b};
+    if (piercing_edges_ > 0 && holdsTangle(first, 2, second, 2)) continue;
     Vec3* const xs[4] = {&x[e.a], &x[e.b], &x[f.a], &x[f.b]};
     const Vec3* const ps[4] = {&previous[e.a], &previous[e.b], &previous[f.a], &previous[f.b]};
     contacts += solveEdgeEdgeContact(xs, ps, w, thickness_, friction) ? 1 : 0;

@@ -185,3 +185,50 @@ TEST(SelfCollisionSolver, Crumple) {
 
 }  // namespace
 }  // namespace sbd_cloth
+
+// A grasp teleported by 10 m (node_extreme_grasp's first scenario, in the core): the cloth is flung through
+// itself while its triangles are torn (stretched past 3x, outside self-collision), and when it snaps back its
+// contacts would keep every edge that pierced a layer on its own side. With self-collision it ends untangled and
+// unstretched (the untangling and the budget's back-off of docs/algorithm.md each suffice here alone: each was
+// checked with the other disabled); without, the same run ends knotted, so the check can fail.
+namespace {
+struct TeleportEnd {
+  sbd_cloth::SelfIntersections intersections;
+  double max_stretch = 0.0;
+};
+
+TeleportEnd teleportGrasp(bool self_collision) {
+  using namespace sbd_cloth;
+  GridSpec grid;
+  grid.width = grid.height = 0.5;
+  grid.nx = grid.ny = 21;
+  grid.origin = Vec3(0.0, 0.0, 1.0);
+  grid.plane = GridPlane::kXZ;
+  const ClothMesh mesh = makeGridMesh(grid);
+  SolverOptions options;
+  options.self_collision.enabled = self_collision;
+  ClothSolver solver(mesh, options);
+  std::vector<VertexIndex> top_row;
+  for (int i = 0; i < grid.nx; ++i) top_row.push_back(i);
+  Isometry3 hand = Isometry3::Identity();
+  const GroupId grasp = solver.addKinematicGroup(top_row, hand);
+  const double dt = 1.0 / 60.0;
+  TeleportEnd end;
+  for (int step = 0; step < 6 * 60; ++step) {
+    if (step == 60) {
+      hand.translation() = Vec3(10.0, 0.0, 0.0);
+      solver.setGroupTarget(grasp, hand);
+    }
+    end.max_stretch = solver.step(dt).max_stretch;
+  }
+  end.intersections = countSelfIntersections(solver.positions(), mesh.triangles);
+  return end;
+}
+}  // namespace
+
+TEST(SelfCollisionUntangling, GraspTeleportedTenMetres) {
+  const TeleportEnd with = teleportGrasp(true), without = teleportGrasp(false);
+  EXPECT_EQ(with.intersections.triangle_pairs, 0);
+  EXPECT_LT(with.max_stretch, 1.1);
+  EXPECT_GT(without.intersections.triangle_pairs, 100);
+}

@@ -71,6 +71,11 @@ class SelfCollision {
   std::size_t edgeEdgeCandidates() const { return edge_edge_.size(); }
   /// Broad-phase builds since construction.
   int broadPhaseBuilds() const { return builds_; }
+  /// Mesh edges found piercing a candidate triangle at the latest beginStep() (the cloth got through itself;
+  /// counted once from each end that is a candidate of the triangle). The contacts among their vertices and
+  /// their triangles' are not resolved in that step, so that the cloth's own forces can pull it back
+  /// (findTangles()).
+  int piercingEdges() const { return piercing_edges_; }
   double thickness() const { return thickness_; }
 
  private:
@@ -103,20 +108,24 @@ class SelfCollision {
   void leafPairs(int a, int b);
   void emitVertexTriangle(int v, int t);
   void emitEdgeEdge(int e, int f);
-  bool edgeTorn(const Edge& e) const {
-    const double limit = kTornStretch * (rest_positions_[e.a] - rest_positions_[e.b]).norm();
-    return (predicted(e.a, step_start_) - predicted(e.b, step_start_)).squaredNorm() > limit * limit;
+  bool edgeTorn(int e) const {
+    const Edge& edge = edges_[e];
+    return (predicted(edge.a, step_start_) - predicted(edge.b, step_start_)).squaredNorm() > edge_torn_limit2_[e];
   }
   /// Counts one pair test against the step's budget; false once it has run out.
   bool spendPairTest() {
     if (exhausted_) return false;
-    const long n = static_cast<long>(rest_positions_.size());
-    if (++pair_tests_ > kPairTestsPerVertex * n ||
-        static_cast<long>(vertex_triangle_.size() + edge_edge_.size()) > kCandidatesPerVertex * n) {
+    const double n = budget_scale_ * static_cast<double>(rest_positions_.size());
+    if (static_cast<double>(++pair_tests_) > kPairTestsPerVertexSecond * last_step_ * n ||
+        static_cast<double>(vertex_triangle_.size() + edge_edge_.size()) > kCandidatesPerVertex * n) {
       exhausted_ = true;
     }
     return !exhausted_;
   }
+  /// Before a step: a step that ran out of its budget halves the next one's (down to kMinBudgetScale);
+  /// kCalmStepsToGrow steps in a row that used less than half of theirs double it again (up to the full
+  /// budget).
+  void adaptBudget();
   /// The largest displacement of vertex p relative to vertex q on their predicted paths between the current
   /// step's start and the horizon: |dv (t - from) + da (t^2 - from^2) / 2| bounded for every t up to `to`.
   double relativeReach(int p, int q) const {
@@ -131,6 +140,15 @@ class SelfCollision {
   }
   /// The vertices further than the slack from their predicted position at `time`, into left_.
   void findLeftVertices(const std::vector<Vec3>& positions, double time);
+  /// Finds the edges that pierce a candidate triangle at `positions` and the contacts that hold them.
+  void findTangles(const std::vector<Vec3>& positions);
+  /// True when both primitives (vertex lists) have a tangled vertex.
+  bool holdsTangle(const VertexIndex* first, int first_count, const VertexIndex* second, int second_count) const {
+    bool a = false, b = false;
+    for (int k = 0; k < first_count; ++k) a = a || tangled_[first[k]];
+    for (int k = 0; k < second_count; ++k) b = b || tangled_[second[k]];
+    return a && b;
+  }
 
   /// The slack, as a fraction of the thickness.
   static constexpr double kSlackFloor = 0.25;
@@ -148,18 +166,31 @@ class SelfCollision {
   /// (a 50 x 50 cloth falling from a corner) does not make a step's candidates every pair within its reach:
   /// at 4 edges those filled the budget and the cloth tangled.
   static constexpr double kMaxPathEdges = 1.5;
-  /// Pair tests a step may spend per vertex (a fold in contact spends about 60, a crumple about 30): beyond
-  /// it, a cloth crushed into a wad or flung across the room keeps the candidates found so far for the rest
-  /// of the step, so that its cost stays bounded.
   /// A triangle or edge stretched to this many times its rest length is torn: it takes no part in
   /// self-collision until it recovers (grasps that jump apart; its boxes would span the cloth).
   static constexpr double kTornStretch = 3.0;
-  static constexpr long kPairTestsPerVertex = 1000;
-  static constexpr long kCandidatesPerVertex = 100;
+  /// The work bound of a step, per vertex of the cloth: pair tests (exact distance tests after the boxes and
+  /// the rest filter) per simulated second, since a longer step predicts longer paths (so that the cost per
+  /// second of simulated time is bounded), and candidates kept per step. The fold at 60 Hz spends 34 tests per
+  /// vertex and step on average and 137 at most, the crumple at 30 Hz 67 and 461 at most (27,700 per second);
+  /// they keep 7-16 candidates per vertex on average and 49 at most. Beyond the bound a cloth crushed into a
+  /// wad or flung across the room keeps the candidates found so far for the rest of the step (each is solved
+  /// every substep), and its following steps get less (adaptBudget()).
+  static constexpr double kPairTestsPerVertexSecond = 30000.0;
+  static constexpr long kCandidatesPerVertex = 60;
+  /// The smallest fraction of the budget a cloth that keeps running out of it is given: a wad whose every
+  /// step would fill any budget (the soak's grasps crushing and tearing a 64 x 64 cloth: 57 candidates per
+  /// vertex, 99.9 % of them not in contact) then costs a quarter of the full budget's.
+  static constexpr double kMinBudgetScale = 1.0 / 16.0;
+  /// Steps in a row below half their budget before it doubles again: slower to grow than to shrink, so that a
+  /// cloth that stays tangled (a whipping cloth snapping back after its corners were pulled 10 m apart) stays
+  /// near the floor instead of running out of every other step's budget.
+  static constexpr int kCalmStepsToGrow = 30;
 
   std::vector<Triangle> triangles_;
   std::vector<Edge> edges_;
   std::vector<Vec3> rest_positions_;
+  std::vector<int> neighbour_offsets_, neighbours_;  // CSR: each vertex's edge neighbours (topology's order)
   double thickness_ = 0.0;
   double mean_edge_ = 0.0;
 
@@ -176,6 +207,8 @@ class SelfCollision {
   std::vector<double> triangle_altitude_;  // m: each triangle's smallest rest altitude
   std::vector<double> triangle_rest_longest_;  // m: each triangle's longest rest edge
   std::vector<char> torn_;                 // per triangle: stretched past kTornStretch at the last refit
+  std::vector<char> edge_torn_;            // per edge: the same
+  std::vector<double> edge_torn_limit2_;   // per edge, m^2: (kTornStretch x its rest length)^2
 
   // Candidate pairs, and the predicted paths the vertices must stay near for them to remain complete:
   // x(tau) = origin + velocity (tau - origin_time) + acceleration (tau - origin_time)^2 / 2.
@@ -193,11 +226,17 @@ class SelfCollision {
   std::vector<int> left_;                       // vertices that left their paths
   std::vector<char> is_left_;                   // per vertex, for a local re-find
   std::vector<char> fixed_;                     // per vertex: held (inverse mass 0) in this step
+  // Per vertex: an end of a piercing edge or a corner of a pierced triangle in this step. A contact between
+  // two primitives that both have such a vertex is skipped in this step (findTangles()).
+  std::vector<char> tangled_;
+  int piercing_edges_ = 0;
   bool local_ = false;                          // the current find only adds pairs with a left vertex
   // The work bound: pair tests in this step, and whether the step's budget ran out (its remaining substeps
   // then keep the candidates they have).
   long pair_tests_ = 0;
   bool exhausted_ = false;
+  double budget_scale_ = 1.0;  // the fraction of the budget this step may spend (adaptBudget())
+  int calm_steps_ = 0;         // steps in a row below half their budget
   int builds_ = 0;
 };
 
