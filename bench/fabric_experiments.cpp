@@ -38,6 +38,9 @@ SolverOptions presetOptions(const MaterialPreset& material) {
   SolverOptions options;
   sbd_cloth::applyMaterialPreset(material, &options);
   options.gravity = Vec3(0, 0, -kGravity);
+  // A strip over a ledge and a disc on a pedestal, measured without self-collision (results.md's tables; the
+  // drape's folds do not touch).
+  options.self_collision.enabled = false;
   return options;
 }
 

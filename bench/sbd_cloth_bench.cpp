@@ -52,7 +52,9 @@ struct BenchOptions {
   bool obstacles = false;
   sbd_cloth::BendingOptions bending;
   bool self_collision_on = false;  // --self-collision on or both
-  bool self_collision_off = true;   // --self-collision off (the default, as the solver's) or both
+  // --self-collision off (the default, unlike the solver's: Bullet, the peer, has none, and results.md's speed
+  // tables were measured without it) or both.
+  bool self_collision_off = true;
   std::vector<int> threads = {1};
   double bending_rigidity = -1.0;   // N m; < 0 = the solver's default (the cotton_shirting preset's), 0 = off
 };

@@ -345,6 +345,10 @@ Run simulate(const Scene& scene, const SolverOptions& options, const Options& ru
 /// --spring-compliance, which apply to every run.
 SolverOptions modelOptions(BendingModel model, const Options& run) {
   SolverOptions options;
+  // The paper's figures have no self-contacts to speak of and were measured without self-collision (the
+  // solver's default since): off, so that results.md's tables stay reproducible. The self_collision
+  // experiment switches it on and off itself.
+  options.self_collision.enabled = false;
   options.bending.model = model;
   options.bending.compression_springs = run.compression_springs;
   if (run.substeps > 0) options.substeps = run.substeps;

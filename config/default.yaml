@@ -93,9 +93,9 @@ contact:
   thickness: 0.005
 
 self_collision:
-  # The cloth's contacts with itself (vertex-triangle and edge-edge, docs/algorithm.md). Default: false (its
-  # cost, docs/results.md); turn it on to fold or crumple the cloth.
-  enabled: false
+  # The cloth's contacts with itself (vertex-triangle and edge-edge, docs/algorithm.md), so that it folds and
+  # crumples without passing through itself (bool). Default: true. Fixed after start-up.
+  enabled: true
   # Distance the cloth keeps from itself, m (>= 0); 0 = automatic: half the mean rest edge length (here
   # 1 m / 24 / 2 = 0.021 m). Default: 0. Live-tunable.
   thickness: 0.0

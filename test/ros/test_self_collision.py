@@ -3,7 +3,7 @@
 
 Suite `fold` (self_collision_fold.test, config/self_collision_fold.yaml: a 25 x 25 cloth of 1 m lying on a table
 plane at z = 0): a GRASP of the edge x = 0 follows a tf frame that this test moves along a half circle over the
-middle line to just short of the opposite edge (1 m/s of simulated time), RELEASE, 1.5 s to settle. Then: no vertex of the moved
+middle line to just short of the opposite edge (0.5 m/s of simulated time), RELEASE, 1.5 s to settle. Then: no vertex of the moved
 half lies below the lower half, the layers are at least half the thickness apart, no pair of triangles without
 a common vertex intersects, and self_contacts in ~state was > 0 while the layers touched.
 Suite `fold_disabled` (self_collision_disabled.test, the same with self_collision/enabled false): the moved half
@@ -29,8 +29,12 @@ from test_extreme import TIMEOUT, NodeFixture  # noqa: E402  (the node fixture w
 
 PKG = 'sbd_cloth'
 NODE = '/sbd_cloth'
-# m/s of simulated time of the grasp frame (the core test and the experiment fold at 2 m/s).
-FOLD_SPEED = 1.0
+# m/s of simulated time of the grasp frame (the core test and the experiment fold at 2 m/s, with the path given
+# exactly at every step). Here the path reaches the node through tf from this test's thread, which a loaded
+# machine stalls: at 1 m/s the hand then jumped by centimetres, yanked the cloth, and the lower half slid along
+# the table by up to 0.31 m until the moved half landed beside it (4 runs of 6 under load 4); at 0.5 m/s it
+# slid 0.04-0.08 m and the fold held (3 of 3).
+FOLD_SPEED = 0.5
 # Bounded waits are this many times the extreme tests' bounds.
 WAIT_SCALE = 4.0
 
@@ -181,6 +185,13 @@ class SelfCollisionTest(NodeFixture):
                 gaps.append(p[2] - z.max())
         return np.array(gaps)
 
+    def over_lower_half(self, x, n):
+        """Moved-half vertices (grid column < n / 2) whose xy lies within the box of the lower half's current xy."""
+        column = np.arange(len(x)) % n
+        lower, moved = x[column >= n // 2], x[column < n // 2]
+        lo, hi = lower[:, :2].min(axis=0), lower[:, :2].max(axis=0)
+        return int(np.all((moved[:, :2] >= lo) & (moved[:, :2] <= hi), axis=1).sum())
+
     def report(self, text):
         print('[self_collision] %s: %s' % (self.id().split('.')[-1], text), flush=True)
 
@@ -191,18 +202,22 @@ class FoldTest(SelfCollisionTest):
         end, rest, tris, n, size, t, states = self.fold()
         x = positions_of(end)
         gaps = self.layer_gaps(x, tris, n)
+        over = self.over_lower_half(x, n)
         pairs = intersecting_pairs(x, tris)
         contacts = max(s.self_contacts for s in states)
-        self.report('thickness %.4f m; %d moved vertices over the lower layer, min gap %.4f m, %d below; '
+        self.report('thickness %.4f m; %d moved vertices within the lower half\'s footprint, %d over its flat '
+                    'part, min gap %.4f m, %d below; '
                     '%d intersecting pairs; max self_contacts %d, at the end %d; lower half moved by %.3f m in x'
-                    % (t, len(gaps), gaps.min() if len(gaps) else float('nan'), int((gaps < 0).sum()), len(pairs),
+                    % (t, over, len(gaps), gaps.min() if len(gaps) else float('nan'), int((gaps < 0).sum()), len(pairs),
                        contacts, end.self_contacts,
                        float(np.mean((x - rest)[np.arange(len(x)) % n >= n // 2, 0]))))
-        # At least a fifth of the moved half lies over the flat part of the lower layer (the rest is in the
-        # crease, or over wrinkles of the lower half, which the lifting drags along the table: at 25 x 25 runs
-        # have given 72 vertices with the lower half dragged 0.15 m, and more with less drag). Without
+        # The fold happened: at least a fifth of the moved half lies within the lower half's footprint (the box
+        # of its current xy: the lifting drags it along the table by 0.1-0.2 m, and wrinkles it). The gaps are
+        # measured where the lower half lies flat under a moved vertex; how many such vertices there are depends
+        # on the wrinkles (24 to 95 in runs under load), so only a grid row of them is required. Without
         # self-collision (FoldDisabledTest) the moved half lies in or under the lower one instead.
-        self.assertGreater(len(gaps), n * n // 10, 'the moved half did not come over the lower half')
+        self.assertGreater(over, n * n // 10, 'the moved half did not come over the lower half')
+        self.assertGreaterEqual(len(gaps), n, 'too few moved vertices over a flat part of the lower half')
         self.assertEqual(int((gaps < 0).sum()), 0, 'moved vertices below the lower half')
         self.assertGreaterEqual(gaps.min(), 0.5 * t, 'layers closer than half the thickness')
         self.assertEqual(len(pairs), 0, 'intersecting triangle pairs: %s' % pairs[:5].tolist())
@@ -226,7 +241,8 @@ class FoldDisabledTest(SelfCollisionTest):
         # crumpled by the sinking half, no flat lower triangle may remain to measure a gap over).
         below = int((gaps < 0).sum())
         self.assertGreater(below + len(pairs), 0, 'no sign of the pass-through without self-collision')
-        fold_holds = (len(gaps) > n * n // 10 and below == 0 and gaps.min() >= 0.5 * t and len(pairs) == 0)
+        fold_holds = (self.over_lower_half(x, n) > n * n // 10 and len(gaps) >= n and below == 0 and
+                      gaps.min() >= 0.5 * t and len(pairs) == 0)
         self.assertFalse(fold_holds, 'the fold test would pass without self-collision')
         self.assertEqual(max(s.self_contacts for s in states), 0)
 

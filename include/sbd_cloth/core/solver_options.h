@@ -57,11 +57,11 @@ struct BendingOptions {
 /// Self-collision: vertex-triangle and edge-edge contacts between parts of the cloth that are not close in its
 /// rest shape (self_collision.h, docs/algorithm.md "Self-collision").
 struct SelfCollisionOptions {
-  /// Off by default, for now: without it a folded or crumpled cloth passes through itself. A cloth without
-  /// self-contacts costs little more with it (its broad phase culls flat patches), but a cloth crushed into a
-  /// wad by many grasps (the soak run) or teleported by metres keeps it at its per-step budget, below the
-  /// node's rate (docs/results.md, "self_collision").
-  bool enabled = false;
+  /// On by default: without it a folded or crumpled cloth passes through itself. A cloth without self-contacts
+  /// costs little more with it (its broad phase culls flat patches: 1.3x at 100 x 100), a cloth that got
+  /// through itself anyway (a grasp teleported by metres) is untangled, and a cloth crushed into a wad keeps
+  /// the stage within its per-step budget (docs/results.md, "self_collision").
+  bool enabled = true;
   /// Distance the cloth keeps from itself, m. 0 = automatic: half the mean rest edge length, which keeps
   /// every rest neighbour outside a vertex's own triangles (at least about 0.7 edge lengths away on a
   /// regular mesh) out of contact in the rest shape, scales with the resolution like the mesh's own detail,

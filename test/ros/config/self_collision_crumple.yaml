@@ -9,7 +9,7 @@ mesh:
   resolution: [25, 25]
   origin: [-0.5, -0.5, 0.5]
   plane: xy
-self_collision: {enabled: true}  # off by default
+self_collision: {enabled: true}  # the default, named because the scenario is about it
 obstacles:
   - {type: plane, point: [0.0, 0.0, 0.0], normal: [0.0, 0.0, 1.0], friction: 0.5}
   - {type: sphere, center: [0.1, 0.05, 0.15], radius: 0.15, friction: 0.5}

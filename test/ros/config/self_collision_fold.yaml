@@ -7,7 +7,7 @@ mesh:
   resolution: [25, 25]
   origin: [0.0, 0.0, 0.005]
   plane: xy
-self_collision: {enabled: true}  # off by default
+self_collision: {enabled: true}  # the default, named because the scenario is about it
 obstacles:
   - {type: plane, point: [0.0, 0.0, 0.0], normal: [0.0, 0.0, 1.0], friction: 0.5}
 # The material this scenario was tuned on (the node's defaults before the cotton_shirting preset): under the test

@@ -11,5 +11,10 @@ mesh:
   resolution: [64, 64]
   origin: [-0.5, 0.0, 1.5]
   plane: xz
+# Without self-collision (the node's default is on): the soak checks commands, tf, memory and the rate at a 5 %
+# tolerance, and its random grasps on jumping frames crush and tear the cloth into a wad that stays tangled.
+# With self-collision that wad kept the stage at its budget floor: 20-28 Hz of 30 under a load of 5
+# (docs/results.md, "self_collision").
+self_collision: {enabled: false}
 obstacles:
   - {type: plane, point: [0.0, 0.0, 0.0], normal: [0.0, 0.0, 1.0], friction: 0.5}
