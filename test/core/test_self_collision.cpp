@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "../../bench/self_collision_scenes.h"
 
 namespace sbd_cloth {
@@ -188,16 +190,17 @@ TEST(SelfCollisionSolver, Crumple) {
 
 // A grasp teleported by 10 m (node_extreme_grasp's first scenario, in the core): the cloth is flung through
 // itself while its triangles are torn (stretched past 3x, outside self-collision), and when it snaps back its
-// contacts would keep every edge that pierced a layer on its own side. With self-collision it ends untangled and
-// unstretched (the untangling and the budget's back-off of docs/algorithm.md each suffice here alone: each was
-// checked with the other disabled); without, the same run ends knotted, so the check can fail.
+// contacts would keep every edge that pierced a layer on its own side. With self-collision it does get through
+// itself during the jump and ends untangled and unstretched (the untangling and the budget's back-off of
+// docs/algorithm.md each sufficed here alone when this was written, each checked with the other disabled).
 namespace {
-struct TeleportEnd {
-  sbd_cloth::SelfIntersections intersections;
-  double max_stretch = 0.0;
+struct TeleportRun {
+  int most_intersecting_pairs = 0;  // over the steps after the jump
+  int final_intersecting_pairs = 0;
+  double final_max_stretch = 0.0;
 };
 
-TeleportEnd teleportGrasp(bool self_collision) {
+TeleportRun teleportGrasp(bool self_collision) {
   using namespace sbd_cloth;
   GridSpec grid;
   grid.width = grid.height = 0.5;
@@ -213,22 +216,25 @@ TeleportEnd teleportGrasp(bool self_collision) {
   Isometry3 hand = Isometry3::Identity();
   const GroupId grasp = solver.addKinematicGroup(top_row, hand);
   const double dt = 1.0 / 60.0;
-  TeleportEnd end;
+  TeleportRun run;
   for (int step = 0; step < 6 * 60; ++step) {
     if (step == 60) {
       hand.translation() = Vec3(10.0, 0.0, 0.0);
       solver.setGroupTarget(grasp, hand);
     }
-    end.max_stretch = solver.step(dt).max_stretch;
+    run.final_max_stretch = solver.step(dt).max_stretch;
+    if (step > 60) {
+      run.final_intersecting_pairs = countSelfIntersections(solver.positions(), mesh.triangles).triangle_pairs;
+      run.most_intersecting_pairs = std::max(run.most_intersecting_pairs, run.final_intersecting_pairs);
+    }
   }
-  end.intersections = countSelfIntersections(solver.positions(), mesh.triangles);
-  return end;
+  return run;
 }
 }  // namespace
 
 TEST(SelfCollisionUntangling, GraspTeleportedTenMetres) {
-  const TeleportEnd with = teleportGrasp(true), without = teleportGrasp(false);
-  EXPECT_EQ(with.intersections.triangle_pairs, 0);
-  EXPECT_LT(with.max_stretch, 1.1);
-  EXPECT_GT(without.intersections.triangle_pairs, 100);
+  const TeleportRun with = teleportGrasp(true);
+  EXPECT_GT(with.most_intersecting_pairs, 0) << "the jump no longer puts the cloth through itself";
+  EXPECT_EQ(with.final_intersecting_pairs, 0);
+  EXPECT_LT(with.final_max_stretch, 1.1);
 }

@@ -424,6 +424,9 @@ TEST(ClothSolver, EveryThreadCountGivesBitIdenticalStates) {
       options.threads = threads;
       options.iterations = iterations;
       options.strain_damping = iterations > 1 ? 0.01 : 0.0;
+      // Self-collision (the default) in the one-iteration run only: the stage is part of what must be
+      // identical for every thread count, and the draped cloth's contacts make it most of this test's time.
+      options.self_collision.enabled = iterations == 1;
       ClothSolver solver(hangingGrid(n), options);
       EXPECT_EQ(solver.threadCount(), threads);
       solver.pin(0);
