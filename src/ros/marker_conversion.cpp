@@ -60,6 +60,15 @@ void fillSpheres(const std::vector<Vec3>& positions, const std::vector<VertexInd
   for (std::size_t k = 0; k < vertices.size(); ++k) setPoint(positions[vertices[k]], &marker->points[k]);
 }
 
+/// The colour a triangle list with per-vertex colours would show at a triangle's centroid (rviz interpolates
+/// vertex colours linearly), for the one colour per triangle.
+std_msgs::ColorRGBA meanColor(const std_msgs::ColorRGBA& a, const std_msgs::ColorRGBA& b,
+                              const std_msgs::ColorRGBA& c) {
+  constexpr float kThird = 1.0F / 3.0F;
+  return rgba((a.r + b.r + c.r) * kThird, (a.g + b.g + c.g) * kThird, (a.b + b.b + c.b) * kThird,
+              (a.a + b.a + c.a) * kThird);
+}
+
 }  // namespace
 
 std_msgs::ColorRGBA stretchColor(double stretch) {
@@ -162,8 +171,10 @@ ClothMarkers::ClothMarkers(const std::string& frame_id, const ClothMesh& mesh, c
   cloth = makeMarker(frame_id, kTriangleMarkerNamespace, Marker::TRIANGLE_LIST);
   cloth.scale.x = cloth.scale.y = cloth.scale.z = 1.0;  // TRIANGLE_LIST scales its points by this
   cloth.color = stretchColor(1.0);                      // used by rviz only when `colors` is empty
-  cloth.points.resize(6 * triangles_.size());
-  cloth.colors.resize(6 * triangles_.size());
+  cloth.points.resize(3 * triangles_.size());
+  cloth.colors.resize(triangles_.size());  // one per triangle: rviz's face colours
+  stretch_.reserve(mesh.vertexCount());
+  vertex_colors_.resize(mesh.vertexCount());
 
   Marker& edges = markers_.markers[kEdgeMarker];
   edges = makeMarker(frame_id, kEdgeMarkerNamespace, Marker::LINE_LIST);
@@ -221,17 +232,15 @@ const visualization_msgs::MarkerArray& ClothMarkers::update(const std::vector<Ve
                                                             const std::vector<VertexIndex>& grasped,
                                                             const ros::Time& stamp) {
   computeVertexStretch(positions, topology_.edges(), inverse_rest_lengths_, &stretch_);
+  for (std::size_t v = 0; v < stretch_.size(); ++v) vertex_colors_[v] = stretchColor(stretch_[v]);
   visualization_msgs::Marker& cloth = markers_.markers[kTriangleMarker];
-  std::size_t k = 0;
-  for (const Triangle& t : triangles_) {
-    for (const VertexIndex v : {t[0], t[1], t[2], t[0], t[2], t[1]}) {  // front, then back winding
-      setPoint(positions[v], &cloth.points[k]);
-      cloth.colors[k] = stretchColor(stretch_[v]);
-      ++k;
-    }
+  for (std::size_t f = 0; f < triangles_.size(); ++f) {
+    const Triangle& t = triangles_[f];
+    for (int c = 0; c < 3; ++c) setPoint(positions[t[c]], &cloth.points[3 * f + c]);
+    cloth.colors[f] = meanColor(vertex_colors_[t[0]], vertex_colors_[t[1]], vertex_colors_[t[2]]);
   }
   visualization_msgs::Marker& edges = markers_.markers[kEdgeMarker];
-  k = 0;
+  std::size_t k = 0;
   for (const Edge& edge : topology_.edges()) {
     setPoint(positions[edge.a], &edges.points[k++]);
     setPoint(positions[edge.b], &edges.points[k++]);

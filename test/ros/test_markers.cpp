@@ -6,16 +6,23 @@
 //   ~expected_frame           frame_id of both markers
 //   ~expected_markers         markers in the array (default 4: cloth, cloth_edges, pins, grasps; plus one per
 //                             obstacle)
-//   ~expected_triangles       triangle count: the TRIANGLE_LIST has 6 points per triangle (both windings)
+//   ~expected_triangles       triangle count: the TRIANGLE_LIST has 3 points and 1 colour per triangle
 //   ~expected_edges           edge count: the LINE_LIST has 2 points per edge
+//   ~cloth_at_rest            the scenario has no gravity (default false): every marker point must then be the
+//                             position ~state gives its vertex, within 1e-9 m (the triangles' corners in
+//                             ~state's triangle order; the LINE_LIST's pairs are the mesh's edges, each once)
 //   ~expected_first_triangle  optional, 9 numbers: the three corners of the first triangle, m
 //   ~expected_min, ~expected_max  optional, 3 numbers each: the bounding box of all points, m
 #include <gtest/gtest.h>
 #include <ros/ros.h>
+#include <sbd_cloth/ClothState.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <algorithm>
 #include <cmath>
+#include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -36,10 +43,17 @@ class MarkersTest : public ::testing::Test {
     private_nh.getParam("expected_first_triangle", expected_first_triangle_);
     private_nh.getParam("expected_min", expected_min_);
     private_nh.getParam("expected_max", expected_max_);
+    private_nh.param("cloth_at_rest", cloth_at_rest_, false);
     subscriber_ = nh_.subscribe(topic_, 10, &MarkersTest::onMarkers, this);
   }
 
   void onMarkers(const visualization_msgs::MarkerArray& markers) { received_.push_back(markers); }
+
+  /// One ~state message (the marker topic's sibling), or nullptr after the timeout.
+  sbd_cloth::ClothStateConstPtr waitForState() {
+    const std::string state_topic = topic_.substr(0, topic_.rfind('/') + 1) + "state";
+    return ros::topic::waitForMessage<sbd_cloth::ClothState>(state_topic, nh_, ros::Duration(timeout_));
+  }
 
   /// Spins until `count` arrays arrived or the timeout passed; true if they arrived.
   bool waitForMessages(std::size_t count) {
@@ -91,7 +105,14 @@ class MarkersTest : public ::testing::Test {
   std::vector<double> expected_first_triangle_;
   std::vector<double> expected_min_;
   std::vector<double> expected_max_;
+  bool cloth_at_rest_ = false;
 };
+
+/// Equal within kTolerance: the resting cloth's positions may differ by rounding between two ticks.
+bool samePoint(const geometry_msgs::Point& a, const geometry_msgs::Point& b) {
+  return std::fabs(a.x - b.x) <= kTolerance && std::fabs(a.y - b.y) <= kTolerance &&
+         std::fabs(a.z - b.z) <= kTolerance;
+}
 
 TEST_F(MarkersTest, TriangleListHasEveryTriangle) {
   ASSERT_TRUE(waitForMessages(1)) << "no MarkerArray on " << topic_ << " within " << timeout_ << " s";
@@ -108,16 +129,54 @@ TEST_F(MarkersTest, TriangleListHasEveryTriangle) {
   EXPECT_EQ(cloth->scale.z, 1.0);
   EXPECT_GT(cloth->color.a, 0.0F);
   expectIdentityPose(*cloth);
-  ASSERT_EQ(cloth->points.size(), 6u * expected_triangles_);
-  EXPECT_EQ(cloth->colors.size(), cloth->points.size()) << "one stretch colour per point";
+  ASSERT_EQ(cloth->points.size(), 3u * expected_triangles_) << "one winding: rviz draws both sides";
+  EXPECT_EQ(cloth->colors.size(), static_cast<std::size_t>(expected_triangles_)) << "one stretch colour per triangle";
   expectFinite(*cloth);
-  // The second half of each triangle's six points is the same triangle with the opposite winding.
-  for (std::size_t t = 0; t < static_cast<std::size_t>(expected_triangles_); ++t) {
-    const auto& p = cloth->points;
-    ASSERT_EQ(p[6 * t + 3], p[6 * t + 0]) << "triangle " << t;
-    ASSERT_EQ(p[6 * t + 4], p[6 * t + 2]) << "triangle " << t;
-    ASSERT_EQ(p[6 * t + 5], p[6 * t + 1]) << "triangle " << t;
+  for (std::size_t t = 0; t < cloth->colors.size(); ++t) {
+    ASSERT_EQ(cloth->colors[t].a, 1.0F) << "triangle " << t << " is not opaque";
   }
+}
+
+TEST_F(MarkersTest, PointsAreTheVerticesOfTheStatesTriangles) {
+  if (!cloth_at_rest_) GTEST_SKIP() << "the cloth moves in this scenario: ~state and ~markers differ in time";
+  const sbd_cloth::ClothStateConstPtr state = waitForState();
+  ASSERT_TRUE(state) << "no ~state within " << timeout_ << " s";
+  ASSERT_TRUE(waitForMessages(1)) << "no MarkerArray on " << topic_ << " within " << timeout_ << " s";
+  const visualization_msgs::Marker* cloth = find(received_.front(), "cloth");
+  ASSERT_NE(cloth, nullptr);
+  ASSERT_EQ(state->triangles.size(), 3u * expected_triangles_);
+  ASSERT_EQ(cloth->points.size(), state->triangles.size());
+  for (std::size_t k = 0; k < state->triangles.size(); ++k) {
+    ASSERT_LT(state->triangles[k], state->positions.size());
+    ASSERT_TRUE(samePoint(cloth->points[k], state->positions[state->triangles[k]]))
+        << "point " << k << " is not vertex " << state->triangles[k] << " of triangle " << k / 3;
+  }
+  // The mesh's edges: the unordered vertex pairs of the triangles.
+  std::set<std::pair<std::uint32_t, std::uint32_t>> mesh_edges;
+  for (std::size_t t = 0; t < state->triangles.size(); t += 3) {
+    for (int c = 0; c < 3; ++c) {
+      const std::uint32_t a = state->triangles[t + c], b = state->triangles[t + (c + 1) % 3];
+      mesh_edges.insert({std::min(a, b), std::max(a, b)});
+    }
+  }
+  ASSERT_EQ(mesh_edges.size(), static_cast<std::size_t>(expected_edges_));
+  const visualization_msgs::Marker* edges = find(received_.front(), "cloth_edges");
+  ASSERT_NE(edges, nullptr);
+  // Every mesh edge once, its ends matched to vertices by position.
+  const auto vertexAt = [&](const geometry_msgs::Point& p) {
+    for (std::uint32_t v = 0; v < state->positions.size(); ++v) {
+      if (samePoint(p, state->positions[v])) return static_cast<std::int64_t>(v);
+    }
+    return std::int64_t{-1};
+  };
+  std::set<std::pair<std::uint32_t, std::uint32_t>> drawn;
+  for (std::size_t k = 0; k + 1 < edges->points.size(); k += 2) {
+    const std::int64_t a = vertexAt(edges->points[k]), b = vertexAt(edges->points[k + 1]);
+    ASSERT_GE(a, 0) << "edge point " << k << " is no vertex";
+    ASSERT_GE(b, 0) << "edge point " << k + 1 << " is no vertex";
+    drawn.insert({static_cast<std::uint32_t>(std::min(a, b)), static_cast<std::uint32_t>(std::max(a, b))});
+  }
+  EXPECT_EQ(drawn, mesh_edges) << "the LINE_LIST is not the mesh's edges, each once";
 }
 
 TEST_F(MarkersTest, FirstTriangleIsAtTheExpectedPositions) {
@@ -169,8 +228,8 @@ TEST_F(MarkersTest, EdgeLinesShowEveryEdge) {
   EXPECT_EQ(edges->id, 0);
   EXPECT_EQ(edges->header.frame_id, expected_frame_);
   EXPECT_EQ(edges->header.stamp, cloth->header.stamp);
-  EXPECT_GT(edges->scale.x, 0.0) << "LINE_LIST needs a line width";
   expectIdentityPose(*edges);
+  EXPECT_GT(edges->scale.x, 0.0) << "LINE_LIST needs a line width";
   ASSERT_EQ(edges->points.size(), 2u * expected_edges_);
   expectFinite(*edges);
 }

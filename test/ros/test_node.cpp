@@ -257,12 +257,12 @@ TEST_F(RatesTest, StateAndMarkersArriveAtTheConfiguredRatesWithTheRightCounts) {
       have_cloth = true;
       EXPECT_EQ(marker.type, visualization_msgs::Marker::TRIANGLE_LIST);
       cloth_points = marker.points.size();
-      EXPECT_EQ(marker.colors.size(), marker.points.size()) << "one colour per point";
+      EXPECT_EQ(3 * marker.colors.size(), marker.points.size()) << "one colour per triangle";
     }
     if (marker.ns == "pins") pin_spheres = marker.points.size();
   }
   ASSERT_TRUE(have_cloth);
-  EXPECT_EQ(cloth_points, 6u * triangles) << "both windings of every triangle";
+  EXPECT_EQ(cloth_points, 3u * triangles) << "every triangle once, in one winding";
   EXPECT_EQ(pin_spheres, state.pinned.size()) << "one sphere per pinned vertex";
 }
 

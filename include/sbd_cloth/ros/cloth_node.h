@@ -152,8 +152,9 @@ class ClothNode {
   ros::WallTime status_start_;
 
   // Marker thread: the tick thread's marker timer copies the state into `marker_frame_` and wakes it; it
-  // converts and publishes off the tick thread (~2.4 MB of points and colours at 100 x 100). A frame it has not
-  // taken yet is overwritten by the next one: markers never queue up behind the simulation.
+  // converts and publishes off the tick thread (1.7 MB of points and colours at 100 x 100, 3.2 MB with the
+  // wireframe). A frame it has not taken yet is overwritten by the next one: markers never queue up behind the
+  // simulation.
   struct MarkerFrame {
     std::vector<Vec3> positions;
     std::vector<VertexIndex> pinned, grasped;

@@ -1,16 +1,20 @@
 // Cloth state -> rviz markers (ROS adapter). ClothMarkers holds one visualization_msgs/MarkerArray, all in
 // `frame_id` with an identity pose unless said otherwise, points in m:
-//   [kTriangleMarker] ns "cloth", id 0, TRIANGLE_LIST: every triangle twice, as (a, b, c) then (a, c, b), so
-//                     that rviz lights both sides (6 points per triangle, in triangle order); one colour per
-//                     point from the local stretch of its vertex (stretchColor());
+//   [kTriangleMarker] ns "cloth", id 0, TRIANGLE_LIST: 3 points per triangle, in triangle order and the mesh's
+//                     winding, and one colour per triangle (colors.size() == points.size() / 3): the mean of its
+//                     three vertices' stretch colours (stretchColor() of the local stretch). One winding shows
+//                     both sides: rviz (1.14, triangle_list_marker.cpp) draws a TRIANGLE_LIST with culling off
+//                     and, when it has colours, unlit, so the back face looks exactly like the front.
 //   [kEdgeMarker]     ns "cloth_edges", id 0, LINE_LIST: 2 points per mesh edge (thin, dark), the mesh
-//   structure; [kPinMarker]      ns "pins", id 0, SPHERE_LIST: one sphere per pinned vertex; [kGraspMarker]
-//   ns "grasps", id 0, SPHERE_LIST: one sphere per grasped vertex; [kFirstObstacleMarker + i] ns "obstacles",
-//   id i: obstacle i (plane: a 2 m x 2 m slab 1 cm thick whose top
+//                     structure;
+//   [kPinMarker]      ns "pins", id 0, SPHERE_LIST: one sphere per pinned vertex;
+//   [kGraspMarker]    ns "grasps", id 0, SPHERE_LIST: one sphere per grasped vertex;
+//   [kFirstObstacleMarker + i] ns "obstacles", id i: obstacle i (plane: a 2 m x 2 m slab 1 cm thick whose top
 //                     face is the plane; sphere; box; capsule: its cylinder; cylinder; mesh: TRIANGLE_LIST),
 //                     grown by its padding, at its current pose; then per capsule, in obstacle order, two
 //                     markers ns "obstacle_caps", ids 2 i and 2 i + 1, SPHERE: its end caps.
-// The constructor sets every fixed field once; update() overwrites points, colours and stamps in place.
+// The constructor sets every fixed field and sizes every buffer once; update() overwrites points, colours and
+// stamps in place (no allocation per frame once the pin and grasp lists have reached their size).
 #pragma once
 
 #include <ros/time.h>
@@ -74,7 +78,8 @@ class ClothMarkers {
   std::vector<Triangle> triangles_;
   const MeshTopology& topology_;
   std::vector<double> inverse_rest_lengths_;
-  std::vector<double> stretch_;  // scratch, one per vertex
+  std::vector<double> stretch_;                     // scratch, one per vertex
+  std::vector<std_msgs::ColorRGBA> vertex_colors_;  // scratch, one per vertex: each is shared by ~6 triangles
   std::vector<std::size_t> cap_owners_;  // the capsules, in obstacle order: two cap markers each
   visualization_msgs::MarkerArray markers_;
 };
