@@ -12,6 +12,11 @@ frame_id: world
 rate: 60.0
 # ~markers messages per second, Hz (finite, > 0), published only while someone subscribes. Default: 30.
 publish_rate: 30.0
+markers:
+  # The wireframe (namespace cloth_edges) of ~markers: true (always), false (never) or auto (on a cloth of at most
+  # 2500 vertices, 50 x 50: above it the lines cost nearly as many bytes as the surface and hide its stretch
+  # colours). Default: auto.
+  edges: auto
 # A grasp whose follow_frame had no transform for this long, s of ROS time (> 0), holds its last pose and
 # warns. Default: 0.5.
 grasp_frame_timeout: 0.5

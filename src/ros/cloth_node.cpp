@@ -44,6 +44,22 @@ void checkRate(const ros::NodeHandle& nh, const std::string& key, double value) 
   }
 }
 
+/// ~markers/edges: true, false or 'auto' (a boolean or a string, as YAML and rosparam write them).
+EdgeMarkers readEdgeMarkers(const ros::NodeHandle& nh) {
+  const std::string key = "markers/edges";
+  declareParameter(nh, key, XmlRpc::XmlRpcValue("auto"));
+  XmlRpc::XmlRpcValue value;
+  if (!nh.getParam(key, value)) return EdgeMarkers::kAuto;
+  if (value.getType() == XmlRpc::XmlRpcValue::TypeBoolean) {
+    return static_cast<bool&>(value) ? EdgeMarkers::kOn : EdgeMarkers::kOff;
+  }
+  if (value.getType() == XmlRpc::XmlRpcValue::TypeString && static_cast<std::string&>(value) == "auto") {
+    return EdgeMarkers::kAuto;
+  }
+  throw ParameterError(fullKey(nh, key) + ": expected true, false or 'auto' (the wireframe of ~markers), got " +
+                       describeValue(value));
+}
+
 }  // namespace
 
 ClothNode::ClothNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
@@ -78,6 +94,7 @@ ClothNodeOptions loadNodeOptions(const ros::NodeHandle& nh) {
             << options.grasp_frame_timeout;
     throw ParameterError(message.str());
   }
+  options.marker_edges = readEdgeMarkers(nh);
   return options;
 }
 
@@ -111,7 +128,8 @@ bool ClothNode::init() {
     return false;
   }
   commands_ = std::make_unique<ClothCommands>(solver_.get(), options_.frame_id);
-  markers_ = std::make_unique<ClothMarkers>(options_.frame_id, mesh_, solver_->topology(), solver_->obstacles());
+  markers_ = std::make_unique<ClothMarkers>(options_.frame_id, mesh_, solver_->topology(), solver_->obstacles(),
+                                            drawsEdges(options_.marker_edges, mesh_.vertexCount()));
   state_.header.frame_id = options_.frame_id;
   for (const Triangle& t : mesh_.triangles)
     state_.triangles.insert(state_.triangles.end(), t.begin(), t.end());
@@ -205,7 +223,10 @@ void ClothNode::logSummary(const std::string& mesh_description) const {
                                  << "\n  frame '" << options_.frame_id << "', " << options_.rate_hz
                                  << " Hz ticks of " << 1e3 / options_.rate_hz << " ms, markers at "
                                  << options_.publish_rate_hz << " Hz on "
-                                 << private_nh_.resolveName("markers") << ", state on "
+                                 << private_nh_.resolveName("markers")
+                                 << (drawsEdges(options_.marker_edges, mesh_.vertexCount()) ? " (with"
+                                                                                            : " (without")
+                                 << " the wireframe), state on "
                                  << private_nh_.resolveName("state"));
 }
 

@@ -71,6 +71,18 @@ std_msgs::ColorRGBA meanColor(const std_msgs::ColorRGBA& a, const std_msgs::Colo
 
 }  // namespace
 
+bool drawsEdges(EdgeMarkers choice, std::size_t vertex_count) {
+  switch (choice) {
+    case EdgeMarkers::kOn:
+      return true;
+    case EdgeMarkers::kOff:
+      return false;
+    case EdgeMarkers::kAuto:
+      break;
+  }
+  return vertex_count <= kAutoEdgeMaxVertices;
+}
+
 std_msgs::ColorRGBA stretchColor(double stretch) {
   const double t = std::clamp((stretch - 1.0) / 0.2, 0.0, 1.0);
   // Blue (0.15, 0.35, 0.95) -> green (0.2, 0.8, 0.3) at t = 0.5 -> red (0.95, 0.15, 0.1).
@@ -159,8 +171,8 @@ visualization_msgs::Marker makeCapsuleCapMarker(const std::string& frame_id, con
 }
 
 ClothMarkers::ClothMarkers(const std::string& frame_id, const ClothMesh& mesh, const MeshTopology& topology,
-                           const std::vector<Obstacle>& obstacles)
-    : triangles_(mesh.triangles), topology_(topology) {
+                           const std::vector<Obstacle>& obstacles, bool draw_edges)
+    : triangles_(mesh.triangles), topology_(topology), draw_edges_(draw_edges) {
   using visualization_msgs::Marker;
   for (const Edge& edge : topology.edges()) {
     inverse_rest_lengths_.push_back(1.0 / (mesh.positions[edge.a] - mesh.positions[edge.b]).norm());
@@ -180,7 +192,11 @@ ClothMarkers::ClothMarkers(const std::string& frame_id, const ClothMesh& mesh, c
   edges = makeMarker(frame_id, kEdgeMarkerNamespace, Marker::LINE_LIST);
   edges.scale.x = kEdgeLineWidth;  // LINE_LIST: line width, m
   edges.color = rgba(0.08F, 0.08F, 0.12F, 1.0F);
-  edges.points.resize(2 * topology.edges().size());
+  if (draw_edges_) {
+    edges.points.resize(2 * topology.edges().size());
+  } else {
+    edges.action = Marker::DELETE;  // also clears a wireframe an earlier run left in rviz
+  }
 
   const double diameter =
       std::clamp(kSphereEdgeFraction * topology.meanRestEdgeLength(), kMinSphere, kMaxSphere);
@@ -239,11 +255,13 @@ const visualization_msgs::MarkerArray& ClothMarkers::update(const std::vector<Ve
     for (int c = 0; c < 3; ++c) setPoint(positions[t[c]], &cloth.points[3 * f + c]);
     cloth.colors[f] = meanColor(vertex_colors_[t[0]], vertex_colors_[t[1]], vertex_colors_[t[2]]);
   }
-  visualization_msgs::Marker& edges = markers_.markers[kEdgeMarker];
-  std::size_t k = 0;
-  for (const Edge& edge : topology_.edges()) {
-    setPoint(positions[edge.a], &edges.points[k++]);
-    setPoint(positions[edge.b], &edges.points[k++]);
+  if (draw_edges_) {
+    visualization_msgs::Marker& edges = markers_.markers[kEdgeMarker];
+    std::size_t k = 0;
+    for (const Edge& edge : topology_.edges()) {
+      setPoint(positions[edge.a], &edges.points[k++]);
+      setPoint(positions[edge.b], &edges.points[k++]);
+    }
   }
   fillSpheres(positions, pinned, &markers_.markers[kPinMarker]);
   fillSpheres(positions, grasped, &markers_.markers[kGraspMarker]);

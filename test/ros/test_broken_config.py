@@ -137,6 +137,10 @@ class BrokenConfigTest(unittest.TestCase):
         self.run_refused('broken_publish_rate',
                          '/broken_publish_rate/publish_rate: expected a finite number > 0 (Hz), got 0')
 
+    def test_marker_edges_neither_bool_nor_auto(self):
+        self.run_refused('broken_marker_edges', "/broken_marker_edges/markers/edges: expected true, false or "
+                                                "'auto' (the wireframe of ~markers), got the string 'sometimes'")
+
     def test_zero_rate(self):
         self.run_refused('broken_rate_zero', '/broken_rate_zero/rate: expected a finite number > 0 (Hz), got 0')
 

@@ -8,6 +8,7 @@
 //                             obstacle)
 //   ~expected_triangles       triangle count: the TRIANGLE_LIST has 3 points and 1 colour per triangle
 //   ~expected_edges           edge count: the LINE_LIST has 2 points per edge
+//   ~expected_wireframe       whether the LINE_LIST is drawn (default true; false: a DELETE without points)
 //   ~cloth_at_rest            the scenario has no gravity (default false): every marker point must then be the
 //                             position ~state gives its vertex, within 1e-9 m (the triangles' corners in
 //                             ~state's triangle order; the LINE_LIST's pairs are the mesh's edges, each once)
@@ -43,6 +44,7 @@ class MarkersTest : public ::testing::Test {
     private_nh.getParam("expected_first_triangle", expected_first_triangle_);
     private_nh.getParam("expected_min", expected_min_);
     private_nh.getParam("expected_max", expected_max_);
+    private_nh.param("expected_wireframe", expected_wireframe_, true);
     private_nh.param("cloth_at_rest", cloth_at_rest_, false);
     subscriber_ = nh_.subscribe(topic_, 10, &MarkersTest::onMarkers, this);
   }
@@ -105,6 +107,7 @@ class MarkersTest : public ::testing::Test {
   std::vector<double> expected_first_triangle_;
   std::vector<double> expected_min_;
   std::vector<double> expected_max_;
+  bool expected_wireframe_ = true;
   bool cloth_at_rest_ = false;
 };
 
@@ -160,6 +163,7 @@ TEST_F(MarkersTest, PointsAreTheVerticesOfTheStatesTriangles) {
     }
   }
   ASSERT_EQ(mesh_edges.size(), static_cast<std::size_t>(expected_edges_));
+  if (!expected_wireframe_) return;
   const visualization_msgs::Marker* edges = find(received_.front(), "cloth_edges");
   ASSERT_NE(edges, nullptr);
   // Every mesh edge once, its ends matched to vertices by position.
@@ -229,6 +233,12 @@ TEST_F(MarkersTest, EdgeLinesShowEveryEdge) {
   EXPECT_EQ(edges->header.frame_id, expected_frame_);
   EXPECT_EQ(edges->header.stamp, cloth->header.stamp);
   expectIdentityPose(*edges);
+  if (!expected_wireframe_) {
+    EXPECT_EQ(edges->action, visualization_msgs::Marker::DELETE) << "the wireframe is off: rviz must drop it";
+    EXPECT_TRUE(edges->points.empty()) << "the wireframe is off but the LINE_LIST has points";
+    return;
+  }
+  EXPECT_EQ(edges->action, visualization_msgs::Marker::ADD);
   EXPECT_GT(edges->scale.x, 0.0) << "LINE_LIST needs a line width";
   ASSERT_EQ(edges->points.size(), 2u * expected_edges_);
   expectFinite(*edges);

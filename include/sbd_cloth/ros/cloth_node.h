@@ -46,9 +46,11 @@ struct ClothNodeOptions {
   double rate_hz = 60.0;             ///< simulation ticks per second; each advances 1 / rate_hz s
   double publish_rate_hz = 30.0;     ///< ~markers per second
   double grasp_frame_timeout = 0.5;  ///< s of ROS time after which a grasp frame counts as lost
+  EdgeMarkers marker_edges = EdgeMarkers::kAuto;  ///< the ~markers wireframe (drawsEdges())
 };
 
-/// Reads frame_id, rate, publish_rate and grasp_frame_timeout. \throw ParameterError naming the key.
+/// Reads frame_id, rate, publish_rate, grasp_frame_timeout and markers/edges. \throw ParameterError naming the
+/// key.
 ClothNodeOptions loadNodeOptions(const ros::NodeHandle& nh);
 
 class ClothNode {

@@ -16,3 +16,6 @@ mesh:
 solver:
   # No gravity: the cloth stays at its rest shape, which the marker expectations are computed from.
   gravity: [0.0, 0.0, 0.0]
+# The wireframe explicitly on (its default, 'auto', would draw it too at 4 vertices).
+markers:
+  edges: true
