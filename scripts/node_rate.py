@@ -7,8 +7,8 @@
 Starts its own roscore on a free port, loads config/default.yaml into the node's namespace with the curtain
 resized to N x N (pinned at its two top corners), runs sbd_cloth_node, subscribes to ~state and (unless
 --no-markers) ~markers as rviz would, and after the warm-up prints the medians of the node's own
-`real_time_factor` and `achieved_rate` and the marker rate received. Needs the workspace built and sourced
-(scripts/env.sh, sbd_cloth_source_devel). A measurement tool, not a test: its numbers depend on the machine.
+`real_time_factor` and `achieved_rate`, the marker rate received and the size of one serialised marker message.
+Needs the workspace built and sourced (scripts/env.sh, sbd_cloth_source_devel). A measurement tool, not a test: its numbers depend on the machine.
 """
 import argparse
 import os
@@ -86,14 +86,15 @@ def main():
                                           env=env, stdout=subprocess.DEVNULL if not os.environ.get('NODE_RATE_VERBOSE') else None))
 
         rospy.init_node('node_rate', anonymous=True, disable_signals=True)
-        states, marker_times = [], []
+        states, marker_times, marker_bytes = [], [], [0]
         start = [None]
 
         def on_state(msg):
             if start[0] is not None and time.monotonic() >= start[0]:
                 states.append((msg.real_time_factor, msg.achieved_rate))
 
-        def on_markers(_msg):
+        def on_markers(msg):
+            marker_bytes[0] = len(msg._buff)  # the serialised MarkerArray as it came over TCPROS
             if start[0] is not None and time.monotonic() >= start[0]:
                 marker_times.append(time.monotonic())
 
@@ -111,9 +112,9 @@ def main():
         rate = statistics.median(s[1] for s in states)
         markers = len(marker_times) / args.seconds
         print('node_rate: n %d, rate %.0f Hz, threads %d, markers %s: real-time factor %.3f (median of %d '
-              'states), achieved rate %.2f Hz, markers received %.1f Hz'
+              'states), achieved rate %.2f Hz, markers received %.1f Hz of %.2f MB each'
               % (args.n, args.rate, args.threads, 'off' if args.no_markers else '%.0f Hz' % args.publish_rate,
-                 rtf, len(states), rate, markers))
+                 rtf, len(states), rate, markers, marker_bytes[0] / 1e6))
     finally:
         for p in reversed(processes):
             p.terminate()
