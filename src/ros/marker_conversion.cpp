@@ -158,15 +158,24 @@ visualization_msgs::Marker makeObstacleMarker(const std::string& frame_id, const
   return marker;
 }
 
+namespace {
+
+/// The centre of a capsule's cap sphere: `end` -1 or 1 half lengths along its axis.
+Isometry3 capsuleCapPose(const Obstacle& capsule, int end) {
+  Isometry3 pose = capsule.pose;
+  pose.translation() += end * capsule.half_length * capsule.pose.linear().col(2);
+  return pose;
+}
+
+}  // namespace
+
 visualization_msgs::Marker makeCapsuleCapMarker(const std::string& frame_id, const Obstacle& capsule, int id,
                                                  int end) {
   using visualization_msgs::Marker;
   Marker marker = makeMarker(frame_id, kObstacleCapMarkerNamespace, Marker::SPHERE, id);
   marker.color = rgba(0.55F, 0.45F, 0.35F, 1.0F);
   marker.scale.x = marker.scale.y = marker.scale.z = 2.0 * (capsule.radius + capsule.padding);
-  Isometry3 pose = capsule.pose;
-  pose.translation() += end * capsule.half_length * capsule.pose.linear().col(2);
-  setPose(pose, &marker.pose);
+  setPose(capsuleCapPose(capsule, end), &marker.pose);
   return marker;
 }
 
@@ -236,8 +245,7 @@ void ClothMarkers::updateObstacles(const std::vector<Obstacle>& obstacles, const
     const std::size_t i = cap_owners_[c];
     for (int end = 0; end < 2; ++end) {
       Marker& marker = markers_.markers[kFirstObstacleMarker + obstacles.size() + 2 * c + end];
-      const Marker fresh = makeCapsuleCapMarker(marker.header.frame_id, obstacles[i], marker.id, end == 0 ? -1 : 1);
-      marker.pose = fresh.pose;
+      setPose(capsuleCapPose(obstacles[i], end == 0 ? -1 : 1), &marker.pose);  // only the pose, no new Marker
       marker.action = i < enabled.size() && !enabled[i] ? Marker::DELETE : Marker::ADD;
     }
   }
