@@ -6,14 +6,17 @@
 
 Starts its own roscore on a free port, loads config/default.yaml into the node's namespace with the curtain
 resized to N x N (pinned at its two top corners), runs sbd_cloth_node, subscribes to ~state and (unless
---no-markers) ~markers as rviz would, and after the warm-up prints the medians of the node's own
-`real_time_factor` and `achieved_rate`, the marker rate received and the size of one serialised marker message.
-Needs the workspace built and sourced (scripts/env.sh, sbd_cloth_source_devel). A measurement tool, not a test: its numbers depend on the machine.
+--no-markers) ~markers as raw bytes (every message is serialised and sent as to rviz; only the two numbers it
+reports are read), and after the warm-up prints the medians of the node's own `real_time_factor` and
+`achieved_rate`, the marker rate received and the size of one serialised marker message. Needs the workspace
+built and sourced (scripts/env.sh, sbd_cloth_source_devel). A measurement tool, not a test: its numbers depend on
+the machine.
 """
 import argparse
 import os
 import socket
 import statistics
+import struct
 import subprocess
 import sys
 import time
@@ -90,19 +93,26 @@ def main():
         start = [None]
 
         def on_state(msg):
+            # Raw bytes too: the message ends with float64 achieved_rate and float64 real_time_factor
+            # (msg/ClothState.msg), so the 10,000 positions of a 100 x 100 cloth are never turned into Python
+            # objects, 60 times a second, on the core the node's marker thread needs.
             if start[0] is not None and time.monotonic() >= start[0]:
-                states.append((msg.real_time_factor, msg.achieved_rate))
+                achieved_rate, real_time_factor = struct.unpack('<dd', msg._buff[-16:])
+                states.append((real_time_factor, achieved_rate))
 
         def on_markers(msg):
             marker_bytes[0] = len(msg._buff)  # the serialised MarkerArray as it came over TCPROS
             if start[0] is not None and time.monotonic() >= start[0]:
                 marker_times.append(time.monotonic())
 
-        rospy.Subscriber('/sbd_cloth/state', ClothState, on_state, queue_size=10)
+        rospy.Subscriber('/sbd_cloth/state', rospy.AnyMsg, on_state, queue_size=10)
         if not args.no_markers:
             # Raw bytes: the node serialises and sends every marker message as it would to rviz, but Python's
             # deserialisation of ~60,000 points (far slower than rviz's C++) does not take the CPU from the node.
-            rospy.Subscriber('/sbd_cloth/markers', rospy.AnyMsg, on_markers, queue_size=1, buff_size=2 ** 26)
+            # buff_size is rospy's size of each socket read: 2 ** 26 made CPython map a fresh 64 MB buffer for
+            # every read, so every byte received page-faulted; that took this subscriber half a core and let it
+            # take only ~8 of the 30 messages a second. 1 MB reads reuse the heap.
+            rospy.Subscriber('/sbd_cloth/markers', rospy.AnyMsg, on_markers, queue_size=1, buff_size=2 ** 20)
         rospy.wait_for_message('/sbd_cloth/state', ClothState, timeout=120.0)
         start[0] = time.monotonic() + args.warmup
         time.sleep(args.warmup + args.seconds)
