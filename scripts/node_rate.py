@@ -8,9 +8,9 @@ Starts its own roscore on a free port, loads config/default.yaml into the node's
 resized to N x N (pinned at its two top corners), runs sbd_cloth_node, subscribes to ~state and (unless
 --no-markers) ~markers as raw bytes (every message is serialised and sent as to rviz; only the two numbers it
 reports are read), and after the warm-up prints the medians of the node's own `real_time_factor` and
-`achieved_rate`, the marker rate received and the size of one serialised marker message. Needs the workspace
-built and sourced (scripts/env.sh, sbd_cloth_source_devel). A measurement tool, not a test: its numbers depend on
-the machine.
+`achieved_rate`, the marker rate received, the size of one serialised marker message, and the CPU time the node's
+threads and this subscriber took per second (from /proc). Needs the workspace built and sourced (scripts/env.sh,
+sbd_cloth_source_devel). A measurement tool, not a test: its numbers depend on the machine.
 """
 import argparse
 import os
@@ -41,6 +41,20 @@ def node_executable():
         if prefix and os.access(path, os.X_OK):
             return path
     sys.exit('node_rate.py: no sbd_cloth_node on CMAKE_PREFIX_PATH: source the workspace first')
+
+
+def thread_cpu_seconds(pid):
+    """{thread id: user + system CPU seconds} of a process's threads, from /proc (Linux)."""
+    ticks = os.sysconf('SC_CLK_TCK')
+    result = {}
+    for tid in os.listdir('/proc/%d/task' % pid):
+        try:
+            with open('/proc/%d/task/%s/stat' % (pid, tid)) as f:
+                fields = f.read().rsplit(')', 1)[1].split()  # after "pid (comm)": field 3 onwards
+        except OSError:
+            continue  # the thread ended
+        result[tid] = (int(fields[11]) + int(fields[12])) / ticks  # utime, stime
+    return result
 
 
 def main():
@@ -85,8 +99,9 @@ def main():
                                 text=True)
         if loader.returncode != 0:
             sys.exit('node_rate.py: rosparam load failed')
-        processes.append(subprocess.Popen([node_executable(), '__name:=sbd_cloth'],
-                                          env=env, stdout=subprocess.DEVNULL if not os.environ.get('NODE_RATE_VERBOSE') else None))
+        node = subprocess.Popen([node_executable(), '__name:=sbd_cloth'], env=env,
+                                stdout=subprocess.DEVNULL if not os.environ.get('NODE_RATE_VERBOSE') else None)
+        processes.append(node)
 
         rospy.init_node('node_rate', anonymous=True, disable_signals=True)
         states, marker_times, marker_bytes = [], [], [0]
@@ -115,7 +130,13 @@ def main():
             rospy.Subscriber('/sbd_cloth/markers', rospy.AnyMsg, on_markers, queue_size=1, buff_size=2 ** 20)
         rospy.wait_for_message('/sbd_cloth/state', ClothState, timeout=120.0)
         start[0] = time.monotonic() + args.warmup
-        time.sleep(args.warmup + args.seconds)
+        time.sleep(args.warmup)
+        node_before, own_before, wall_before = thread_cpu_seconds(node.pid), time.process_time(), time.monotonic()
+        time.sleep(args.seconds)
+        node_after, own_after = thread_cpu_seconds(node.pid), time.process_time()
+        wall = time.monotonic() - wall_before
+        node_cpu = {tid: cpu - node_before.get(tid, 0.0) for tid, cpu in node_after.items()}
+        busiest = max(node_cpu.values())  # the tick thread: the solver's step
         if not states:
             sys.exit('node_rate.py: no ~state after the warm-up')
         rtf = statistics.median(s[0] for s in states)
@@ -125,6 +146,11 @@ def main():
               'states), achieved rate %.2f Hz, markers received %.1f Hz of %.2f MB each'
               % (args.n, args.rate, args.threads, 'off' if args.no_markers else '%.0f Hz' % args.publish_rate,
                  rtf, len(states), rate, markers, marker_bytes[0] / 1e6))
+        # CPU per wall second over the measurement: where the two cores went (load: the uptime command).
+        print('node_rate: CPU ms/s: node tick thread %.0f, node other threads %.0f (marker thread, roscpp, '
+              'solver workers), this subscriber %.0f'
+              % (1e3 * busiest / wall, 1e3 * (sum(node_cpu.values()) - busiest) / wall,
+                 1e3 * (own_after - own_before) / wall))
     finally:
         for p in reversed(processes):
             p.terminate()
