@@ -104,7 +104,9 @@ void ClothSolver::buildStages(const ClothMesh& mesh) {
   stages_.push_back(std::move(rigidity));
   stages_.push_back(std::make_unique<StrainTriangleStage>(triangles_, state_.vertexCount()));
   // After the iterations, before the contacts: no triangle leaves the substep folded over all its neighbours.
-  stages_.push_back(std::make_unique<FoldStopStage>(FoldStops(mesh, *topology_)));
+  auto fold_stops = std::make_unique<FoldStopStage>(FoldStops(mesh, *topology_));
+  fold_stops_ = fold_stops.get();
+  stages_.push_back(std::move(fold_stops));
   auto self_collision = std::make_unique<SelfCollisionStage>(mesh.triangles, *topology_, mesh.positions);
   self_collision_ = self_collision.get();
   stages_.push_back(std::move(self_collision));
@@ -164,6 +166,8 @@ const StepMetrics& ClothSolver::step(double dt) {
   const int substeps = options_.substeps;
   const double h = dt / substeps;
   self_collision_->beginStep(state_, options_, dt, selfCollisionThickness());
+  // Folds where the cloth lies on itself are left to self-collision (fold_stops.h).
+  fold_stops_->setInContact(self_collision_->verticesInCandidatePairs(options_));
   for (int s = 0; s < substeps; ++s) substep(h, s);
   for (KinematicGroup& group : groups_) group.start_pose = group.target_pose;
 

@@ -268,6 +268,7 @@ SelfCollision::SelfCollision(const std::vector<Triangle>& triangles, const MeshT
     neighbour_offsets_.push_back(static_cast<int>(neighbours_.size()));
   }
   tangled_.assign(rest_positions_.size(), 0);
+  in_candidate_pair_.assign(rest_positions_.size(), 0);
   // Room for the re-found vertices and for as many candidates as the budget allows, so that stepping does
   // not allocate (reserved, not touched: the memory in use grows with the candidates).
   left_.reserve(rest_positions_.size());
@@ -530,6 +531,16 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
 // (Skipping only the contacts of each edge with its own triangle left a teleported cloth with 10-16
 // intersecting pairs after 10 s; the flagged patches untangle it completely.)
 void SelfCollision::findTangles(const std::vector<Vec3>& x) {
+  std::fill(in_candidate_pair_.begin(), in_candidate_pair_.end(), 0);
+  for (const std::uint64_t key : edge_edge_) {
+    for (const Edge* edge : {&edges_[firstOf(key)], &edges_[secondOf(key)]}) {
+      in_candidate_pair_[edge->a] = in_candidate_pair_[edge->b] = 1;
+    }
+  }
+  for (const std::uint64_t key : vertex_triangle_) {
+    in_candidate_pair_[firstOf(key)] = 1;
+    for (const VertexIndex v : triangles_[secondOf(key)]) in_candidate_pair_[v] = 1;
+  }
   if (piercing_edges_ > 0) std::fill(tangled_.begin(), tangled_.end(), 0);
   piercing_edges_ = 0;
   for (const std::uint64_t key : vertex_triangle_) {

@@ -110,9 +110,13 @@ class FoldStopStage : public ConstraintStage {
   StagePhase phase() const override { return StagePhase::kAfterIterations; }
   std::size_t constraintCount() const override { return stops_.size(); }
   void solve(SolverState& state, const SubstepContext& context) override;
+  /// Per vertex (null: none): the vertices near another layer this step, whose triangles the stops leave
+  /// alone (self-collision's candidate pairs).
+  void setInContact(const char* in_contact) { in_contact_ = in_contact; }
 
  private:
   FoldStops stops_;
+  const char* in_contact_ = nullptr;
 };
 
 /// The SBD strain triangles (Green strain, or the normalised variants of the options), colour by colour.
@@ -160,6 +164,10 @@ class SelfCollisionStage : public ConstraintStage {
   int contacts() const { return contacts_; }
   /// Null until enable().
   const SelfCollision* detector() const { return detector_.get(); }
+  /// The detector's verticesInCandidatePairs() while self-collision is on, else null.
+  const char* verticesInCandidatePairs(const SolverOptions& options) const {
+    return options.self_collision.enabled && detector_ ? detector_->verticesInCandidatePairs().data() : nullptr;
+  }
 
  private:
   std::vector<Triangle> triangles_;

@@ -76,6 +76,9 @@ class SelfCollision {
   /// their triangles' are not resolved in that step, so that the cloth's own forces can pull it back
   /// (findTangles()).
   int piercingEdges() const { return piercing_edges_; }
+  /// Per vertex, at the latest beginStep(): 1 when the vertex is in a candidate pair (near another part of
+  /// the cloth), else 0.
+  const std::vector<char>& verticesInCandidatePairs() const { return in_candidate_pair_; }
   double thickness() const { return thickness_; }
 
  private:
@@ -230,6 +233,7 @@ class SelfCollision {
   // two primitives that both have such a vertex is skipped in this step (findTangles()).
   std::vector<char> tangled_;
   int piercing_edges_ = 0;
+  std::vector<char> in_candidate_pair_;  // verticesInCandidatePairs()
   bool local_ = false;                          // the current find only adds pairs with a left vertex
   // The work bound: pair tests in this step, and whether the step's budget ran out (its remaining substeps
   // then keep the candidates they have).
