@@ -166,7 +166,10 @@ const StepMetrics& ClothSolver::step(double dt) {
   const int substeps = options_.substeps;
   const double h = dt / substeps;
   self_collision_->beginStep(state_, options_, dt, selfCollisionThickness());
-  // Folds where the cloth lies on itself are left to self-collision (fold_stops.h).
+  // With self-collision on, folds are left to it: the stops reopened the folds of a cloth lying on itself and
+  // pushed vertices through the layer below, even when they stood aside near the step's candidate pairs
+  // (docs/algorithm.md, "Fold stops").
+  fold_stops_->setEnabled(!options_.self_collision.enabled);
   fold_stops_->setInContact(self_collision_->verticesInCandidatePairs(options_));
   for (int s = 0; s < substeps; ++s) substep(h, s);
   for (KinematicGroup& group : groups_) group.start_pose = group.target_pose;

@@ -113,10 +113,13 @@ class FoldStopStage : public ConstraintStage {
   /// Per vertex (null: none): the vertices near another layer this step, whose triangles the stops leave
   /// alone (self-collision's candidate pairs).
   void setInContact(const char* in_contact) { in_contact_ = in_contact; }
+  /// Off: solve() does nothing.
+  void setEnabled(bool enabled) { enabled_ = enabled; }
 
  private:
   FoldStops stops_;
   const char* in_contact_ = nullptr;
+  bool enabled_ = true;
 };
 
 /// The SBD strain triangles (Green strain, or the normalised variants of the options), colour by colour.

@@ -181,10 +181,11 @@ class SelfCollision {
   /// every substep), and its following steps get less (adaptBudget()).
   static constexpr double kPairTestsPerVertexSecond = 30000.0;
   static constexpr long kCandidatesPerVertex = 60;
-  /// The smallest fraction of the budget a cloth that keeps running out of it is given: a wad whose every
-  /// step would fill any budget (the soak's grasps crushing and tearing a 64 x 64 cloth: 57 candidates per
-  /// vertex, 99.9 % of them not in contact) then costs a quarter of the full budget's.
-  static constexpr double kMinBudgetScale = 1.0 / 16.0;
+  /// The smallest fraction of the budget a cloth that keeps running out of it is given (adaptBudget()). 1: the
+  /// back-off is off. At 1/16 a soak-like wad cost 26-29 ms per step instead of 108 (7.5 without
+  /// self-collision), but the crumple rostest's pull-through (one jerk of the tf-driven grasp exhausting a step)
+  /// then ran at a sixteenth for 30 steps and passed through itself in 2 of 6 runs (0 of 4 at 1).
+  static constexpr double kMinBudgetScale = 1.0;
   /// Steps in a row below half their budget before it doubles again: slower to grow than to shrink, so that a
   /// cloth that stays tangled (a whipping cloth snapping back after its corners were pulled 10 m apart) stays
   /// near the floor instead of running out of every other step's budget.
