@@ -300,6 +300,9 @@ struct CornerHang {
 CornerHang hangFromOneCorner(const ClothMesh& mesh, BendingModel model, VertexIndex corner, double seconds) {
   SolverOptions options;
   options.bending.model = model;
+  // The paper's setting, as the hang_corner experiment measures it: without self-collision (the node's default
+  // since; with it the fold stops are off and the 50 x 50 lod hang stretched to 1.23).
+  options.self_collision.enabled = false;
   ClothSolver solver(mesh, options);
   solver.pin(corner);
   for (int s = 0; s < static_cast<int>(seconds / kStep + 0.5); ++s) solver.step(kStep);
