@@ -180,7 +180,7 @@ class SelfCollision {
   /// wad or flung across the room keeps the candidates found so far for the rest of the step (each is solved
   /// every substep), and its following steps get less (adaptBudget()).
   static constexpr double kPairTestsPerVertexSecond = 30000.0;
-  static constexpr long kCandidatesPerVertex = 60;
+  static constexpr long kCandidatesPerVertex = 100;
   /// The smallest fraction of the budget a cloth that keeps running out of it is given (adaptBudget()). 1: the
   /// back-off is off. At 1/16 a soak-like wad cost 26-29 ms per step instead of 108 (7.5 without
   /// self-collision), but the crumple rostest's pull-through (one jerk of the tf-driven grasp exhausting a step)
