@@ -167,10 +167,8 @@ const StepMetrics& ClothSolver::step(double dt) {
   const double h = dt / substeps;
   self_collision_->beginStep(state_, options_, dt, selfCollisionThickness());
   // With self-collision on, folds are left to it: the stops reopened the folds of a cloth lying on itself and
-  // pushed vertices through the layer below, even when they stood aside near the step's candidate pairs
-  // (docs/algorithm.md, "Fold stops").
+  // pushed vertices through the layer below (docs/algorithm.md, "Fold stops").
   fold_stops_->setEnabled(!options_.self_collision.enabled);
-  fold_stops_->setInContact(self_collision_->verticesInCandidatePairs(options_));
   for (int s = 0; s < substeps; ++s) substep(h, s);
   for (KinematicGroup& group : groups_) group.start_pose = group.target_pose;
 

@@ -87,11 +87,7 @@ void FoldStops::open(int t, Vec3* x, const double* w, Vec3* held_impulse) {
   opened_.push_back(t);
 }
 
-void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, const char* in_contact) {
-  auto free_of_contact = [&](int t) {
-    const Triangle& tri = triangles_[t];
-    return in_contact == nullptr || !(in_contact[tri[0]] || in_contact[tri[1]] || in_contact[tri[2]]);
-  };
+void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse) {
   // A hinge is folded past 90 degrees exactly when the two (consistently oriented) normals point apart. The
   // sweep over every triangle is the stops' whole cost while nothing is folded, so it runs on flat arrays: the
   // normals, then the first neighbour of each watched triangle (almost always on the same side, which ends the
@@ -113,8 +109,7 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, const char* 
   }
   opened_.clear();
   for (const auto& [t, first_neighbour] : watched_) {
-    if (normals_[t].dot(normals_[first_neighbour]) < 0.0 && foldedOverAll(t) && free_of_contact(t))
-      open(t, x, w, held_impulse);
+    if (normals_[t].dot(normals_[first_neighbour]) < 0.0 && foldedOverAll(t)) open(t, x, w, held_impulse);
   }
   // Opening one triangle moves vertices of its neighbours, and one linearised projection may leave a sharp fold
   // still past 90 degrees: look again at the opened triangles and their neighbours (each once, with fresh
@@ -140,7 +135,7 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, const char* 
     }
     opened_.clear();
     for (const int t : active_) {
-      if (foldedOverAll(t) && free_of_contact(t)) open(t, x, w, held_impulse);
+      if (foldedOverAll(t)) open(t, x, w, held_impulse);
     }
   }
 }

@@ -268,7 +268,6 @@ SelfCollision::SelfCollision(const std::vector<Triangle>& triangles, const MeshT
     neighbour_offsets_.push_back(static_cast<int>(neighbours_.size()));
   }
   tangled_.assign(rest_positions_.size(), 0);
-  in_candidate_pair_.assign(rest_positions_.size(), 0);
   // Room for the re-found vertices and for as many candidates as the budget allows, so that stepping does
   // not allocate (reserved, not touched: the memory in use grows with the candidates).
   left_.reserve(rest_positions_.size());
@@ -496,7 +495,6 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
   last_velocity_ = velocities;
   fixed_.resize(n);
   for (std::size_t v = 0; v < n; ++v) fixed_[v] = inverse_masses[v] > 0.0 ? 0 : 1;
-  adaptBudget();
   pair_tests_ = 0;
   exhausted_ = false;
   step_start_ += last_step_;
@@ -531,16 +529,6 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
 // (Skipping only the contacts of each edge with its own triangle left a teleported cloth with 10-16
 // intersecting pairs after 10 s; the flagged patches untangle it completely.)
 void SelfCollision::findTangles(const std::vector<Vec3>& x) {
-  std::fill(in_candidate_pair_.begin(), in_candidate_pair_.end(), 0);
-  for (const std::uint64_t key : edge_edge_) {
-    for (const Edge* edge : {&edges_[firstOf(key)], &edges_[secondOf(key)]}) {
-      in_candidate_pair_[edge->a] = in_candidate_pair_[edge->b] = 1;
-    }
-  }
-  for (const std::uint64_t key : vertex_triangle_) {
-    in_candidate_pair_[firstOf(key)] = 1;
-    for (const VertexIndex v : triangles_[secondOf(key)]) in_candidate_pair_[v] = 1;
-  }
   if (piercing_edges_ > 0) std::fill(tangled_.begin(), tangled_.end(), 0);
   piercing_edges_ = 0;
   for (const std::uint64_t key : vertex_triangle_) {
@@ -558,22 +546,6 @@ void SelfCollision::findTangles(const std::vector<Vec3>& x) {
       ++piercing_edges_;  // found from each end that is a candidate of the triangle
       for (const int w : {v, u, tri[0], tri[1], tri[2]}) tangled_[w] = 1;
     }
-  }
-}
-
-void SelfCollision::adaptBudget() {
-  const double n = budget_scale_ * static_cast<double>(rest_positions_.size());
-  if (exhausted_) {
-    budget_scale_ = std::max(kMinBudgetScale, 0.5 * budget_scale_);
-    calm_steps_ = 0;
-  } else if (static_cast<double>(pair_tests_) < 0.5 * kPairTestsPerVertexSecond * last_step_ * n &&
-             static_cast<double>(vertex_triangle_.size() + edge_edge_.size()) < 0.5 * kCandidatesPerVertex * n) {
-    if (budget_scale_ < 1.0 && ++calm_steps_ >= kCalmStepsToGrow) {
-      budget_scale_ = std::min(1.0, 2.0 * budget_scale_);
-      calm_steps_ = 0;
-    }
-  } else {
-    calm_steps_ = 0;
   }
 }
 

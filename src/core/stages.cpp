@@ -253,7 +253,7 @@ void BendingRigidityStage::solve(SolverState& state, const SubstepContext& conte
 
 void FoldStopStage::solve(SolverState& state, const SubstepContext&) {
   if (!enabled_) return;
-  stops_.solve(state.positions.data(), state.inverse_masses.data(), state.held_impulse.data(), in_contact_);
+  stops_.solve(state.positions.data(), state.inverse_masses.data(), state.held_impulse.data());
 }
 
 // --- strain triangles --------------------------------------------------------------------------------------

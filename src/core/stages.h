@@ -110,15 +110,11 @@ class FoldStopStage : public ConstraintStage {
   StagePhase phase() const override { return StagePhase::kAfterIterations; }
   std::size_t constraintCount() const override { return stops_.size(); }
   void solve(SolverState& state, const SubstepContext& context) override;
-  /// Per vertex (null: none): the vertices near another layer this step, whose triangles the stops leave
-  /// alone (self-collision's candidate pairs).
-  void setInContact(const char* in_contact) { in_contact_ = in_contact; }
-  /// Off: solve() does nothing.
+  /// Off: solve() does nothing (the solver turns the stops off while self-collision is on).
   void setEnabled(bool enabled) { enabled_ = enabled; }
 
  private:
   FoldStops stops_;
-  const char* in_contact_ = nullptr;
   bool enabled_ = true;
 };
 
@@ -167,10 +163,6 @@ class SelfCollisionStage : public ConstraintStage {
   int contacts() const { return contacts_; }
   /// Null until enable().
   const SelfCollision* detector() const { return detector_.get(); }
-  /// The detector's verticesInCandidatePairs() while self-collision is on, else null.
-  const char* verticesInCandidatePairs(const SolverOptions& options) const {
-    return options.self_collision.enabled && detector_ ? detector_->verticesInCandidatePairs().data() : nullptr;
-  }
 
  private:
   std::vector<Triangle> triangles_;

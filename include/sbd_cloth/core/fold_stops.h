@@ -55,9 +55,7 @@ class FoldStops {
   /// Opens the least folded hinge of every triangle folded past kMaxFold over all its neighbours to
   /// kOpenedFold (one projection), then looks again at the opened triangles and their neighbours, up to
   /// kMaxPasses passes in all; held vertices (w = 0) stay and get the impulse grad C * dlambda in held_impulse.
-  /// A triangle with a vertex flagged in `in_contact` (per vertex, may be null) is left alone: near another
-  /// layer a fold is the cloth lying on itself, and opening it pushed vertices through that layer.
-  void solve(Vec3* x, const double* inverse_masses, Vec3* held_impulse, const char* in_contact = nullptr);
+  void solve(Vec3* x, const double* inverse_masses, Vec3* held_impulse);
 
  private:
   /// Whether triangle t has a stop and its normal (normals_) points against every neighbour's.

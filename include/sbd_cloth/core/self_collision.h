@@ -76,9 +76,6 @@ class SelfCollision {
   /// their triangles' are not resolved in that step, so that the cloth's own forces can pull it back
   /// (findTangles()).
   int piercingEdges() const { return piercing_edges_; }
-  /// Per vertex, at the latest beginStep(): 1 when the vertex is in a candidate pair (near another part of
-  /// the cloth), else 0.
-  const std::vector<char>& verticesInCandidatePairs() const { return in_candidate_pair_; }
   double thickness() const { return thickness_; }
 
  private:
@@ -118,17 +115,13 @@ class SelfCollision {
   /// Counts one pair test against the step's budget; false once it has run out.
   bool spendPairTest() {
     if (exhausted_) return false;
-    const double n = budget_scale_ * static_cast<double>(rest_positions_.size());
+    const double n = static_cast<double>(rest_positions_.size());
     if (static_cast<double>(++pair_tests_) > kPairTestsPerVertexSecond * last_step_ * n ||
         static_cast<double>(vertex_triangle_.size() + edge_edge_.size()) > kCandidatesPerVertex * n) {
       exhausted_ = true;
     }
     return !exhausted_;
   }
-  /// Before a step: a step that ran out of its budget halves the next one's (down to kMinBudgetScale);
-  /// kCalmStepsToGrow steps in a row that used less than half of theirs double it again (up to the full
-  /// budget).
-  void adaptBudget();
   /// The largest displacement of vertex p relative to vertex q on their predicted paths between the current
   /// step's start and the horizon: |dv (t - from) + da (t^2 - from^2) / 2| bounded for every t up to `to`.
   double relativeReach(int p, int q) const {
@@ -178,18 +171,9 @@ class SelfCollision {
   /// vertex and step on average and 137 at most, the crumple at 30 Hz 67 and 461 at most (27,700 per second);
   /// they keep 7-16 candidates per vertex on average and 49 at most. Beyond the bound a cloth crushed into a
   /// wad or flung across the room keeps the candidates found so far for the rest of the step (each is solved
-  /// every substep), and its following steps get less (adaptBudget()).
+  /// every substep). A back-off that gave the following steps less was tried and removed (docs/algorithm.md).
   static constexpr double kPairTestsPerVertexSecond = 30000.0;
   static constexpr long kCandidatesPerVertex = 100;
-  /// The smallest fraction of the budget a cloth that keeps running out of it is given (adaptBudget()). 1: the
-  /// back-off is off. At 1/16 a soak-like wad cost 26-29 ms per step instead of 108 (7.5 without
-  /// self-collision), but the crumple rostest's pull-through (one jerk of the tf-driven grasp exhausting a step)
-  /// then ran at a sixteenth for 30 steps and passed through itself in 2 of 6 runs (0 of 4 at 1).
-  static constexpr double kMinBudgetScale = 1.0;
-  /// Steps in a row below half their budget before it doubles again: slower to grow than to shrink, so that a
-  /// cloth that stays tangled (a whipping cloth snapping back after its corners were pulled 10 m apart) stays
-  /// near the floor instead of running out of every other step's budget.
-  static constexpr int kCalmStepsToGrow = 30;
 
   std::vector<Triangle> triangles_;
   std::vector<Edge> edges_;
@@ -234,14 +218,11 @@ class SelfCollision {
   // two primitives that both have such a vertex is skipped in this step (findTangles()).
   std::vector<char> tangled_;
   int piercing_edges_ = 0;
-  std::vector<char> in_candidate_pair_;  // verticesInCandidatePairs()
   bool local_ = false;                          // the current find only adds pairs with a left vertex
   // The work bound: pair tests in this step, and whether the step's budget ran out (its remaining substeps
   // then keep the candidates they have).
   long pair_tests_ = 0;
   bool exhausted_ = false;
-  double budget_scale_ = 1.0;  // the fraction of the budget this step may spend (adaptBudget())
-  int calm_steps_ = 0;         // steps in a row below half their budget
   int builds_ = 0;
 };
 
