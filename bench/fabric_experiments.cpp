@@ -44,8 +44,9 @@ SolverOptions presetOptions(const MaterialPreset& material) {
   return options;
 }
 
-/// Substeps that keep the rigidity in its exact range (BendingRigidity::numericalRatio <= 0.5)
-/// for the solver's current holds, at least `minimum`.
+/// Substeps that keep the rigidity in its exact range (BendingRigidity::numericalRatio <= 1) for the solver's
+/// current holds, at least `minimum`. Within that range the settled shape does not depend on the substep (the
+/// rigidity's force is taken at the substep's start positions), so a margin below 1 buys no accuracy.
 int rigiditySubsteps(const ClothSolver& solver, double dt, int minimum) {
   std::vector<double> w(solver.masses().size());
   for (std::size_t v = 0; v < w.size(); ++v) {
@@ -53,7 +54,7 @@ int rigiditySubsteps(const ClothSolver& solver, double dt, int minimum) {
     w[v] = held ? 0.0 : 1.0 / solver.masses()[v];
   }
   const double ratio = solver.bendingRigidity().numericalRatio(solver.options().bending_rigidity, dt, w);
-  return std::max(minimum, static_cast<int>(std::ceil(std::sqrt(ratio / 0.5))));
+  return std::max(minimum, static_cast<int>(std::ceil(std::sqrt(ratio))));
 }
 
 /// Worst figures over a run, as the experiments report them.

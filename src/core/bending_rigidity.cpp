@@ -165,23 +165,28 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
 // XPBD (Macklin, Mueller, Chentanez 2016, eq. 18) on each linear vector constraint C_k = scale_k sum_i a_i x_i;
 // its three spatial components share one denominator, so one projection solves all three (as solveIsometric
 // does). The rows of an element are solved one after the other (Gauss-Seidel).
-void BendingRigidity::solve(double rigidity, double h, Vec3* x, const double* w, double* lambda,
-                            Vec3* held_impulse) const {
+void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_start, const double* w,
+                            double* lambda, Vec3* held_impulse) const {
   const double alpha_tilde = 1.0 / (rigidity * h * h);
   if (!lambda) {
     // One iteration per substep: the compensated projection of every row is dlambda = -C / alpha~, i.e. the
-    // elastic force applied explicitly; summed over the rows that is the force -G K x, applied vertex by vertex
-    // (Gauss-Seidel over vertices). Where Gershgorin's bound r_v = h^2 G w_v sum_j |K_vj| exceeds 1 the vertex's
-    // correction is divided by r_v, which keeps the sweep stable (the scaled iteration matrix has its spectrum
-    // in [0, 1]) at the price of a rigidity G / r_v there: numericalRatio() reports the worst r_v, and more
-    // substeps (r ~ h^2) restore the exact range. (The element projections this replaces became hard
-    // constraints beyond it, G r stiff, at 3-7 times the cost: measured on the 64 x 64 soak cloth at 30 Hz.)
+    // elastic force applied explicitly; summed over the rows that is the force -G K x. It is taken at the
+    // substep's start positions x_start (symplectic Euler), not at the predicted positions the sweep is moving:
+    // at rest those differ from x_start by h^2 g on the free vertices only, so a force taken from them (as a
+    // Gauss-Seidel sweep over x did before) carries a spurious h^2 G (K g)_v of relative size r_v, and the
+    // settled shape depended on the substep (a 25-cell strip of 1 c: tip deflection -9.6 % of the elastica at
+    // r <= 0.5, -6.9 % at r <= 0.125, -6.0 % with x_start at both). Where Gershgorin's bound
+    // r_v = h^2 G w_v sum_j |K_vj| exceeds 1 the vertex's correction is divided by r_v, which keeps the step
+    // stable (the scaled matrix has its spectrum in [0, 1]) at the price of a rigidity G / r_v there:
+    // numericalRatio() reports the worst r_v, and more substeps (r ~ h^2) restore the exact range. (The element
+    // projections this replaces became hard constraints beyond it, G r stiff, at 3-7 times the cost: measured
+    // on the 64 x 64 soak cloth at 30 Hz.)
     const double h2g = h * h * rigidity;
     for (std::size_t v = 0; v + 1 < matrix_offsets_.size(); ++v) {
       if (matrix_offsets_[v] == matrix_offsets_[v + 1]) continue;
       Vec3 kx = Vec3::Zero();
       for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) {
-        kx += matrix_values_[e] * x[matrix_columns_[e]];
+        kx += matrix_values_[e] * x_start[matrix_columns_[e]];
       }
       const Vec3 correction = -h2g * kx;  // h^2 times the elastic force on v
       if (w[v] == 0.0) {

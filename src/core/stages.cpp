@@ -247,7 +247,8 @@ void BendingRigidityStage::beginSubstep(const SolverState&, const SubstepContext
 void BendingRigidityStage::solve(SolverState& state, const SubstepContext& context) {
   const double rigidity = context.options->bending_rigidity;
   if (!(rigidity > 0.0)) return;
-  rigidity_->solve(rigidity, context.h, state.positions.data(), state.inverse_masses.data(),
+  rigidity_->solve(rigidity, context.h, state.positions.data(), state.previous_positions.data(),
+                   state.inverse_masses.data(),
                    context.accumulate_lambda ? lambda_.data() : nullptr, state.held_impulse.data());
 }
 

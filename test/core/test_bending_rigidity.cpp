@@ -147,7 +147,7 @@ TEST(BendingRigidity, NegativeOrNonFiniteRigidityIsRefused) {
 
 // A clamped strip of length 2 c converges on the elastica's tip deflection: the error of the discrete plate
 // (stiffer, through the fit residual's O(l) share) halves with the cell size (docs/results.md "cantilever").
-double clampedStripDrop(int n) {
+double clampedStripDrop(int n, int substeps_per_cell2 = 4) {
   const double rigidity = 5e-6, density = 0.12;
   const double length = 2.0 * bendingLength(rigidity, density, 9.81);
   GridSpec grid;
@@ -165,7 +165,7 @@ double clampedStripDrop(int n) {
   options.deformation_damping = 0.0;
   const double omega = 3.516 * std::sqrt(rigidity / (density * std::pow(length, 4)));
   options.air_drag = 2.0 * omega;
-  options.substeps = 4 * n * n;  // keeps BendingRigidity::numericalRatio below 1 (h ~ l^2)
+  options.substeps = substeps_per_cell2 * n * n;  // 4 n^2 keeps BendingRigidity::numericalRatio below 1 (h ~ l^2)
   ClothSolver solver(strip, options);
   for (int j = 0; j < grid.ny; ++j) {
     for (int i = 0; i < 3; ++i) solver.pin(j * grid.nx + i);
@@ -189,6 +189,15 @@ TEST(BendingRigidity, ClampedStripConvergesOnTheElastica) {
   EXPECT_LT(coarse, 0.25);
   EXPECT_LT(fine, 0.12);
   EXPECT_LT(fine, 0.7 * coarse) << "error " << coarse << " at n = 8, " << fine << " at n = 16";
+}
+
+// The settled strip does not depend on the substep within the exact range: the rigidity's force is taken at
+// the substep's start positions. (Taken at the positions the sweep had already moved, as before, it was stiffer
+// by O(r), r the numerical ratio: at 25 cells along 1 c the tip deflection was -9.6 % of the elastica with
+// r <= 0.5 and -6.9 % with r <= 0.125, against -6.0 % now at both; docs/algorithm.md "Bending rigidity".)
+TEST(BendingRigidity, SettledStripDoesNotDependOnTheSubstep) {
+  const double near_the_bound = clampedStripDrop(8, 4), finer = clampedStripDrop(8, 16);
+  EXPECT_NEAR(near_the_bound / finer, 1.0, 1e-3) << near_the_bound << " m with 4 n^2 substeps, " << finer << " m with 16 n^2";
 }
 
 }  // namespace

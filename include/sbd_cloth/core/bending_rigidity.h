@@ -56,14 +56,15 @@ class BendingRigidity {
   /// Vector constraints in all (3 per element plus the fit residuals).
   std::size_t rows() const { return scale_.size(); }
 
-  /// One sweep for rigidity G (N m, > 0) at substep h (s).
-  /// With `lambda` null (one iteration per substep, the solver's default) the elastic force -G K x of the
-  /// assembled matrix is applied vertex by vertex, h^2 w_v G (K x)_v (what XPBD's projections of the elements
-  /// reduce to in the compliant range, at a fraction of their cost), divided by r_v = h^2 G w_v sum_j |K_vj|
+  /// One sweep for rigidity G (N m, > 0) at substep h (s) on positions x.
+  /// With `lambda` null (one iteration per substep, the solver's default) the elastic force -G K x_start of the
+  /// assembled matrix at the substep's start positions x_start moves every free vertex by h^2 w_v G (K x_start)_v
+  /// (what XPBD's projections of the elements reduce to in the compliant range, at a fraction of their cost;
+  /// taken at x_start, the settled shape does not depend on h), divided by r_v = h^2 G w_v sum_j |K_vj|
   /// where r_v > 1 (Gershgorin's bound: stable, but the rigidity there is G / r_v; numericalRatio() reports the
   /// worst r_v, and r ~ h^2, so more substeps restore the exact range). With `lambda` (3 per row,
-  /// iterations > 1), standard XPBD over the elements, exact at convergence.
-  void solve(double rigidity, double h, Vec3* x, const double* inverse_masses, double* lambda,
+  /// iterations > 1), standard XPBD over the elements on x, exact at convergence (x_start unused).
+  void solve(double rigidity, double h, Vec3* x, const Vec3* x_start, const double* inverse_masses, double* lambda,
              Vec3* held_impulse) const;
 
   /// Energy G/2 sum |C|^2 of positions x, J (for tests and experiments).
