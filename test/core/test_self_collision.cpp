@@ -185,6 +185,29 @@ TEST(SelfCollisionSolver, Crumple) {
   EXPECT_GT(on.max_self_contacts, 0);
 }
 
+// A 50 x 50 cloth released flat from one corner swings down and folds over itself within the first second
+// (133 intersecting pairs after 1 s without self-collision). Its parts then move at up to 3 m/s relative to
+// the pinned corner but slowly relative to each other; with boxes of each vertex's own sweep, and paths capped
+// to stay short, this spent the whole pair-test budget and ended with 229 intersecting pairs.
+int intersectingPairsAfterFallingFromACorner(bool self_collision, int* most_contacts) {
+  GridSpec grid;
+  grid.nx = grid.ny = 50;
+  grid.plane = GridPlane::kXY;
+  const ClothMesh mesh = makeGridMesh(grid);
+  ClothSolver solver(mesh, withSelfCollision(self_collision));
+  solver.pin(0);
+  *most_contacts = 0;
+  for (int step = 0; step < 60; ++step) *most_contacts = std::max(*most_contacts, solver.step(1.0 / 60).self_contacts);
+  return static_cast<int>(countSelfIntersections(solver.positions(), mesh.triangles).triangle_pairs);
+}
+
+TEST(SelfCollisionSolver, ClothFallingFromACornerOverItself) {
+  int most_contacts = 0;
+  EXPECT_GT(intersectingPairsAfterFallingFromACorner(false, &most_contacts), 0);
+  EXPECT_EQ(intersectingPairsAfterFallingFromACorner(true, &most_contacts), 0);
+  EXPECT_GT(most_contacts, 0);
+}
+
 }  // namespace
 }  // namespace sbd_cloth
 

@@ -82,6 +82,17 @@ class SelfCollision {
   /// A node of the bounding-volume hierarchy over the triangles, built once on the rest shape (median splits
   /// of the rest centroids) and refitted at every build: its box over the predicted paths and its cone of
   /// triangle normals. Preorder: a node's children come after it, so a reverse sweep refits bottom-up.
+  /// Where a vertex, or a set of them, can be within the current horizon: the box of positions at the query
+  /// time (inflated by the slack and half the thickness) and the boxes of each path's two displacement terms
+  /// to the horizon's end, u T and a T^2 / 2. Two such sets stay apart when their position boxes are apart by
+  /// more than the most their displacements can close the gap: the test is on relative motion, so a cloth that
+  /// falls or swings as a whole overlaps only where it is near itself, however fast it moves.
+  struct MotionBox {
+    Vec3 lo, hi, linear_lo, linear_hi, quadratic_lo, quadratic_hi;
+    static MotionBox empty();
+    void add(const MotionBox& other);
+    bool apart(const MotionBox& other) const;
+  };
   struct Node {
     int left = -1, right = -1;        // children; -1: a leaf
     int triangle_begin = 0, triangle_end = 0;  // range of ordered_triangles_
@@ -89,7 +100,7 @@ class SelfCollision {
     int edge_begin = 0, edge_end = 0;          // leaves: range of owned_edges_
     bool connected = false;            // its triangles form one edge-connected sheet
     bool dirty = false;                // a local re-find: holds a vertex that left its path
-    Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();  // box of the predicted paths, inflated (m)
+    MotionBox motion = MotionBox::empty();     // of its vertices' predicted paths (m)
     Vec3 axis = Vec3::UnitZ();         // normal cone: axis and half-angle (rad); pi = unbounded
     double angle = 0.0;
   };
@@ -106,12 +117,10 @@ class SelfCollision {
   void selfPairs(int node);
   void nodePairs(int a, int b);
   void leafPairs(int a, int b);
+  bool flatTogether(int a, int b) const;
+  bool conesWithin(const Vec3& axis_a, double angle_a, const Vec3& axis_b, double angle_b) const;
   void emitVertexTriangle(int v, int t);
   void emitEdgeEdge(int e, int f);
-  bool edgeTorn(int e) const {
-    const Edge& edge = edges_[e];
-    return (predicted(edge.a, step_start_) - predicted(edge.b, step_start_)).squaredNorm() > edge_torn_limit2_[e];
-  }
   /// Counts one pair test against the step's budget; false once it has run out.
   bool spendPairTest() {
     if (exhausted_) return false;
@@ -155,13 +164,16 @@ class SelfCollision {
   static constexpr double kRestFilterRadius = 1.5;
   /// Triangles per leaf of the hierarchy.
   static constexpr int kLeafTriangles = 4;
-  /// A connected node whose normal cone (with the slack's tilt) is at most this wide has no self-contacts.
-  static constexpr double kFlatConeAngle = 40.0 * 3.14159265358979323846 / 180.0;
-  /// A path longer than this many mean edge lengths over the horizon is shortened (the vertex then leaves it
-  /// and is re-found substep by substep), so that a jump cannot make boxes metres long, and a fast swing
-  /// (a 50 x 50 cloth falling from a corner) does not make a step's candidates every pair within its reach:
-  /// at 4 edges those filled the budget and the cloth tangled.
-  static constexpr double kMaxPathEdges = 1.5;
+  /// A connected node whose normal cone (with the slack's tilt) is at most this wide has no self-contacts, nor
+  /// have two adjacent leaves (or two with a leaf between) whose cones fit in it together (selfPairs()).
+  static constexpr double kFlatConeAngle = 60.0 * 3.14159265358979323846 / 180.0;
+  /// A path faster than this (m/s) over the horizon is slowed to it: the vertex then leaves it and is re-found
+  /// substep by substep, so that a grasp jumping by metres cannot make every box hold the cloth. A cloth falling
+  /// from 3 m is slower. Paths are otherwise not shortened: the boxes are compared by relative motion
+  /// (MotionBox), so a long coherent path costs little. With boxes of each vertex's own sweep (before), paths
+  /// had to be capped at 1.5 edge lengths, and the 100 x 100 cloth falling from a corner still spent its whole
+  /// budget (5 million pair tests a step) and ended with 6,681 intersecting triangle pairs.
+  static constexpr double kMaxPathSpeed = 10.0;
   /// A triangle or edge stretched to this many times its rest length is torn: it takes no part in
   /// self-collision until it recovers (grasps that jump apart; its boxes would span the cloth).
   static constexpr double kTornStretch = 3.0;
@@ -192,6 +204,7 @@ class SelfCollision {
   // triangle (in ordered_triangles_) that holds it, so that every pair is enumerated by one pair of leaves.
   std::vector<Node> nodes_;
   std::vector<int> ordered_triangles_, owned_vertices_, owned_edges_;
+  std::vector<int> adjacent_leaf_offsets_, adjacent_leaves_;  // CSR over nodes: leaves sharing a vertex
   std::vector<double> triangle_altitude_;  // m: each triangle's smallest rest altitude
   std::vector<double> triangle_rest_longest_;  // m: each triangle's longest rest edge
   std::vector<char> torn_;                 // per triangle: stretched past kTornStretch at the last refit
@@ -204,7 +217,8 @@ class SelfCollision {
   std::vector<std::uint64_t> edge_edge_;        // edge << 32 | other edge, edge < other edge
   // Times are in s since construction (step_start_: the current step's start).
   std::vector<Vec3> origin_, velocity_, acceleration_;
-  std::vector<Vec3> box_lo_, box_hi_;           // per vertex: its path's box, inflated by slack + thickness / 2
+  std::vector<MotionBox> vertex_motion_;        // per vertex, at the latest refit's query time
+  std::vector<Vec3> query_positions_;           // per vertex: on its path at that time
   std::vector<Vec3> end_positions_;             // per vertex: at the horizon's end
   double origin_time_ = 0.0, horizon_end_ = 0.0, step_start_ = 0.0, last_step_ = 0.0, last_dt_ = 0.0;
   std::vector<double> slack_;                   // per vertex, m: how far it may stray from its path
