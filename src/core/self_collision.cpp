@@ -246,32 +246,6 @@ bool solveEdgeEdgeContact(Vec3* const x[4], const Vec3* const previous[4], const
 
 // --- the stage ----------------------------------------------------------------------------------------------
 
-SelfCollision::MotionBox SelfCollision::MotionBox::empty() {
-  const Vec3 inf = Vec3::Constant(std::numeric_limits<double>::infinity());
-  return {inf, -inf, inf, -inf, inf, -inf};
-}
-
-void SelfCollision::MotionBox::add(const MotionBox& other) {
-  lo = lo.cwiseMin(other.lo);
-  hi = hi.cwiseMax(other.hi);
-  linear_lo = linear_lo.cwiseMin(other.linear_lo);
-  linear_hi = linear_hi.cwiseMax(other.linear_hi);
-  quadratic_lo = quadratic_lo.cwiseMin(other.quadratic_lo);
-  quadratic_hi = quadratic_hi.cwiseMax(other.quadratic_hi);
-}
-
-// Along each axis the gap between a point p of one set and q of the other changes over the horizon by
-// (u_p - u_q) tau / T + (a-term_p - a-term_q) (tau / T)^2 with tau / T in [0, 1]: it closes by at most the
-// negative parts of the two terms' differences, each bounded by the boxes (a Minkowski difference; the relative
-// motion, not each set's own sweep, which is what lets a falling cloth cull as well as a resting one).
-bool SelfCollision::MotionBox::apart(const MotionBox& other) const {
-  const Eigen::Array3d closing_this_above =
-      (linear_lo - other.linear_hi).array().min(0.0) + (quadratic_lo - other.quadratic_hi).array().min(0.0);
-  const Eigen::Array3d closing_other_above =
-      (other.linear_lo - linear_hi).array().min(0.0) + (other.quadratic_lo - quadratic_hi).array().min(0.0);
-  return ((lo - other.hi).array() + closing_this_above > 0.0).any() ||
-         ((other.lo - hi).array() + closing_other_above > 0.0).any();
-}
 
 double defaultSelfCollisionThickness(double mean_rest_edge_length) { return 0.5 * mean_rest_edge_length; }
 
@@ -909,30 +883,55 @@ bool SelfCollision::conesWithin(const Vec3& axis_a, double angle_a, const Vec3& 
 // pairs once.
 void SelfCollision::leafPairs(int a, int b) {
   const Node &x = nodes_[a], &y = nodes_[b];
-  auto vertices_against = [this](const Node& owner, const Node& other) {
-    for (int i = owner.vertex_begin; i < owner.vertex_end; ++i) {
-      const int v = owned_vertices_[i];
-      for (int k = other.triangle_begin; k < other.triangle_end; ++k) emitVertexTriangle(v, ordered_triangles_[k]);
+  // The primitives' motion boxes, once per leaf pair rather than once per primitive pair.
+  MotionBox x_triangles[kLeafTriangles], y_triangles[kLeafTriangles];
+  MotionBox x_edges[3 * kLeafTriangles], y_edges[3 * kLeafTriangles];
+  auto boxes = [this](const Node& node, MotionBox* triangle_boxes, MotionBox* edge_boxes) {
+    for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
+      const Triangle& tri = triangles_[ordered_triangles_[k]];
+      MotionBox& box = triangle_boxes[k - node.triangle_begin];
+      box = vertex_motion_[tri[0]];
+      box.add(vertex_motion_[tri[1]]);
+      box.add(vertex_motion_[tri[2]]);
+    }
+    for (int i = node.edge_begin; i < node.edge_end; ++i) {
+      const Edge& edge = edges_[owned_edges_[i]];
+      MotionBox& box = edge_boxes[i - node.edge_begin];
+      box = vertex_motion_[edge.a];
+      box.add(vertex_motion_[edge.b]);
     }
   };
-  vertices_against(x, y);
-  if (a != b) vertices_against(y, x);
+  boxes(x, x_triangles, x_edges);
+  if (a != b) boxes(y, y_triangles, y_edges);
+  const MotionBox* y_triangle_boxes = a != b ? y_triangles : x_triangles;
+  const MotionBox* y_edge_boxes = a != b ? y_edges : x_edges;
+  auto vertices_against = [this](const Node& owner, const Node& other, const MotionBox* other_triangles) {
+    for (int i = owner.vertex_begin; i < owner.vertex_end; ++i) {
+      const int v = owned_vertices_[i];
+      for (int k = other.triangle_begin; k < other.triangle_end; ++k)
+        emitVertexTriangle(v, ordered_triangles_[k], other_triangles[k - other.triangle_begin]);
+    }
+  };
+  vertices_against(x, y, y_triangle_boxes);
+  if (a != b) vertices_against(y, x, x_triangles);
   for (int i = x.edge_begin; i < x.edge_end; ++i) {
     for (int j = (a == b ? i + 1 : y.edge_begin); j < y.edge_end; ++j) {
       const int e = owned_edges_[i], f = owned_edges_[j];
-      emitEdgeEdge(std::min(e, f), std::max(e, f));
+      const MotionBox &e_box = x_edges[i - x.edge_begin], &f_box = y_edge_boxes[j - y.edge_begin];
+      if (e < f) {
+        emitEdgeEdge(e, f, e_box, f_box);
+      } else {
+        emitEdgeEdge(f, e, f_box, e_box);
+      }
     }
   }
 }
 
-void SelfCollision::emitVertexTriangle(int v, int t) {
+void SelfCollision::emitVertexTriangle(int v, int t, const MotionBox& triangle_motion) {
   const Triangle& tri = triangles_[t];
   if (local_ && !(is_left_[v] || is_left_[tri[0]] || is_left_[tri[1]] || is_left_[tri[2]])) return;
   if (tri[0] == v || tri[1] == v || tri[2] == v || torn_[t]) return;
   if (fixed_[v] && fixed_[tri[0]] && fixed_[tri[1]] && fixed_[tri[2]]) return;  // nothing could move
-  MotionBox triangle_motion = vertex_motion_[tri[0]];
-  triangle_motion.add(vertex_motion_[tri[1]]);
-  triangle_motion.add(vertex_motion_[tri[2]]);
   if (vertex_motion_[v].apart(triangle_motion)) return;
   if (std::binary_search(near_triangles_.begin() + near_triangle_offsets_[v],
                          near_triangles_.begin() + near_triangle_offsets_[v + 1], t) ||
@@ -943,21 +942,16 @@ void SelfCollision::emitVertexTriangle(int v, int t) {
   // predicted relative displacement within the horizon and two slacks.
   const double reach = thickness_ + slack_[v] + std::max({slack_[tri[0]], slack_[tri[1]], slack_[tri[2]]}) +
                        std::max({relativeReach(v, tri[0]), relativeReach(v, tri[1]), relativeReach(v, tri[2])});
-  const Vec3 p = predicted(v, step_start_), a = predicted(tri[0], step_start_), b = predicted(tri[1], step_start_),
-             c = predicted(tri[2], step_start_);
-  if (pointTriangleDistance(p, a, b, c) < reach) vertex_triangle_.push_back(pairKey(v, t));
+  if (pointTriangleDistance(query_positions_[v], query_positions_[tri[0]], query_positions_[tri[1]],
+                            query_positions_[tri[2]]) < reach) vertex_triangle_.push_back(pairKey(v, t));
 }
 
-void SelfCollision::emitEdgeEdge(int e, int f) {
+void SelfCollision::emitEdgeEdge(int e, int f, const MotionBox& first, const MotionBox& second) {
   const Edge &a = edges_[e], &b = edges_[f];
   if (local_ && !(is_left_[a.a] || is_left_[a.b] || is_left_[b.a] || is_left_[b.b])) return;
   if (a.a == b.a || a.a == b.b || a.b == b.a || a.b == b.b) return;
   if (fixed_[a.a] && fixed_[a.b] && fixed_[b.a] && fixed_[b.b]) return;
-  MotionBox first = vertex_motion_[a.a], second = vertex_motion_[b.a];
-  first.add(vertex_motion_[a.b]);
-  second.add(vertex_motion_[b.b]);
-  if (first.apart(second)) return;
-  if (edge_torn_[e] || edge_torn_[f]) return;
+  if (edge_torn_[e] || edge_torn_[f] || first.apart(second)) return;
   if (std::binary_search(near_edges_.begin() + near_edge_offsets_[e], near_edges_.begin() + near_edge_offsets_[e + 1],
                          f) ||
       !spendPairTest()) {
@@ -967,8 +961,8 @@ void SelfCollision::emitEdgeEdge(int e, int f) {
                        std::max({relativeReach(a.a, b.a), relativeReach(a.a, b.b), relativeReach(a.b, b.a),
                                  relativeReach(a.b, b.b)});
   double s, u;
-  if (closestPointsOfSegments(predicted(a.a, step_start_), predicted(a.b, step_start_), predicted(b.a, step_start_),
-                              predicted(b.b, step_start_), &s, &u) < reach * reach) {
+  if (closestPointsOfSegments(query_positions_[a.a], query_positions_[a.b], query_positions_[b.a],
+                              query_positions_[b.b], &s, &u) < reach * reach) {
     edge_edge_.push_back(pairKey(e, f));
   }
 }

@@ -9,6 +9,7 @@
 #include <sbd_cloth/core/types.h>
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace sbd_cloth {
@@ -89,9 +90,30 @@ class SelfCollision {
   /// falls or swings as a whole overlaps only where it is near itself, however fast it moves.
   struct MotionBox {
     Vec3 lo, hi, linear_lo, linear_hi, quadratic_lo, quadratic_hi;
-    static MotionBox empty();
-    void add(const MotionBox& other);
-    bool apart(const MotionBox& other) const;
+    static MotionBox empty() {
+      const Vec3 inf = Vec3::Constant(std::numeric_limits<double>::infinity());
+      return {inf, -inf, inf, -inf, inf, -inf};
+    }
+    void add(const MotionBox& other) {
+      lo = lo.cwiseMin(other.lo);
+      hi = hi.cwiseMax(other.hi);
+      linear_lo = linear_lo.cwiseMin(other.linear_lo);
+      linear_hi = linear_hi.cwiseMax(other.linear_hi);
+      quadratic_lo = quadratic_lo.cwiseMin(other.quadratic_lo);
+      quadratic_hi = quadratic_hi.cwiseMax(other.quadratic_hi);
+    }
+    /// Along each axis the gap between a point p of one set and q of the other changes over the horizon by
+    /// (u_p - u_q) T s + (a_p - a_q) T^2 s^2 / 2 with s = tau / T in [0, 1]: it closes by at most the negative
+    /// parts of the two terms' differences, each bounded by the boxes (a Minkowski difference of the relative
+    /// motion, not of each set's own sweep, which is what lets a falling cloth cull as well as a resting one).
+    bool apart(const MotionBox& other) const {
+      const Eigen::Array3d closing_from_above =
+          (linear_lo - other.linear_hi).array().min(0.0) + (quadratic_lo - other.quadratic_hi).array().min(0.0);
+      const Eigen::Array3d closing_from_below =
+          (other.linear_lo - linear_hi).array().min(0.0) + (other.quadratic_lo - quadratic_hi).array().min(0.0);
+      return ((lo - other.hi).array() + closing_from_above > 0.0).any() ||
+             ((other.lo - hi).array() + closing_from_below > 0.0).any();
+    }
   };
   struct Node {
     int left = -1, right = -1;        // children; -1: a leaf
@@ -119,8 +141,8 @@ class SelfCollision {
   void leafPairs(int a, int b);
   bool flatTogether(int a, int b) const;
   bool conesWithin(const Vec3& axis_a, double angle_a, const Vec3& axis_b, double angle_b) const;
-  void emitVertexTriangle(int v, int t);
-  void emitEdgeEdge(int e, int f);
+  void emitVertexTriangle(int v, int t, const MotionBox& triangle_motion);
+  void emitEdgeEdge(int e, int f, const MotionBox& first, const MotionBox& second);
   /// Counts one pair test against the step's budget; false once it has run out.
   bool spendPairTest() {
     if (exhausted_) return false;
