@@ -58,7 +58,7 @@ struct BendingOptions {
 /// rest shape (self_collision.h, docs/algorithm.md "Self-collision").
 struct SelfCollisionOptions {
   /// On by default: without it a folded or crumpled cloth passes through itself. A cloth without self-contacts
-  /// costs little more with it (its broad phase culls flat patches: 1.3x at 100 x 100), a cloth that got
+  /// costs little more with it (its broad phase culls flat patches: 1.23x for a 100 x 100 curtain), a cloth that got
   /// through itself anyway (a grasp teleported by metres) is untangled, and a cloth crushed into a wad keeps
   /// the stage within its per-step budget (docs/results.md, "self_collision").
   bool enabled = true;
