@@ -798,16 +798,13 @@ void SelfCollision::refit() {
   }
 }
 
-// Self-collision culling by normal cones: a connected patch whose normals all lie within an angle theta of one
+// Self-collision culling by normal cones: a connected patch whose normals all lie within kFlatConeAngle of one
 // axis is a height field over the plane across that axis, and two of its points within the thickness of each
-// other are then joined on the surface by a path no longer than thickness / cos(theta). Below 48 degrees that is
-// within the rest filter's 1.5 thicknesses, and the patch has no pair to collide. The bound kFlatConeAngle is
-// 60 degrees, past that: the worst case it admits is a V-groove with walls 60 degrees steep, where vertices up to
-// 1.73 thicknesses apart along the surface could come within the thickness (a penetration of a fraction of the
-// thickness, in a fold sharper than the bending lets a cloth make at the grid's scale). Measured, 60 degrees
-// against 40: the 100 x 100 cloth falling from a corner took 426 instead of 592 ms per step (median of 2 s),
-// and it, the fold and the crumple at 25 and 50 and the teleported grasp ended with 0 intersecting pairs either
-// way. So a flat or gently curved cloth costs the refit alone.
+// other are then joined on the surface by a path no longer than thickness / cos(angle) (1.31 thicknesses at
+// 40 degrees), which is within the rest filter's 1.5 thicknesses while the cloth is stretched no more than
+// that ratio allows: it has no pair to collide. So a flat or gently curved cloth costs the refit alone.
+// (60 degrees, past that bound, was tried: faster, but a grasp teleported by 2 or 10 m then left 9 and 3
+// intersecting pairs that the untangling did not undo.)
 void SelfCollision::selfPairs(int index) {
   if (exhausted_) return;
   const Node& node = nodes_[index];

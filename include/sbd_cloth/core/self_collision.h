@@ -188,7 +188,7 @@ class SelfCollision {
   static constexpr int kLeafTriangles = 4;
   /// A connected node whose normal cone (with the slack's tilt) is at most this wide has no self-contacts, nor
   /// have two adjacent leaves (or two with a leaf between) whose cones fit in it together (selfPairs()).
-  static constexpr double kFlatConeAngle = 60.0 * 3.14159265358979323846 / 180.0;
+  static constexpr double kFlatConeAngle = 40.0 * 3.14159265358979323846 / 180.0;
   /// A path faster than this (m/s) over the horizon is slowed to it: the vertex then leaves it and is re-found
   /// substep by substep, so that a grasp jumping by metres cannot make every box hold the cloth. A cloth falling
   /// from 3 m is slower. Paths are otherwise not shortened: the boxes are compared by relative motion
