@@ -104,9 +104,7 @@ void ClothSolver::buildStages(const ClothMesh& mesh) {
   stages_.push_back(std::move(rigidity));
   stages_.push_back(std::make_unique<StrainTriangleStage>(triangles_, state_.vertexCount()));
   // After the iterations, before the contacts: no triangle leaves the substep folded over all its neighbours.
-  auto fold_stops = std::make_unique<FoldStopStage>(FoldStops(mesh, *topology_));
-  fold_stops_ = fold_stops.get();
-  stages_.push_back(std::move(fold_stops));
+  stages_.push_back(std::make_unique<FoldStopStage>(FoldStops(mesh, *topology_)));
   auto self_collision = std::make_unique<SelfCollisionStage>(mesh.triangles, *topology_, mesh.positions);
   self_collision_ = self_collision.get();
   stages_.push_back(std::move(self_collision));
@@ -166,9 +164,6 @@ const StepMetrics& ClothSolver::step(double dt) {
   const int substeps = options_.substeps;
   const double h = dt / substeps;
   self_collision_->beginStep(state_, options_, dt, selfCollisionThickness());
-  // With self-collision on, folds are left to it: the stops reopened the folds of a cloth lying on itself and
-  // pushed vertices through the layer below (docs/algorithm.md, "Fold stops").
-  fold_stops_->setEnabled(!options_.self_collision.enabled);
   for (int s = 0; s < substeps; ++s) substep(h, s);
   for (KinematicGroup& group : groups_) group.start_pose = group.target_pose;
 

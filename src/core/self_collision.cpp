@@ -428,12 +428,14 @@ void SelfCollision::buildHierarchy() {
   for (std::size_t n = 0; n < nodes_.size(); ++n) {
     const Node& node = nodes_[n];
     adjacent.clear();
-    for (int k = node.left >= 0 ? node.triangle_end : node.triangle_begin; k < node.triangle_end; ++k)
-      for (VertexIndex v : triangles_[ordered_triangles_[k]])
-        for (int leaf : leaves_of_vertex[v])
-          if (leaf != static_cast<int>(n)) adjacent.push_back(leaf);
-    std::sort(adjacent.begin(), adjacent.end());
-    adjacent.erase(std::unique(adjacent.begin(), adjacent.end()), adjacent.end());
+    if (node.left < 0) {
+      for (int k = node.triangle_begin; k < node.triangle_end; ++k)
+        for (VertexIndex v : triangles_[ordered_triangles_[k]])
+          for (int leaf : leaves_of_vertex[v])
+            if (leaf != static_cast<int>(n)) adjacent.push_back(leaf);
+      std::sort(adjacent.begin(), adjacent.end());
+      adjacent.erase(std::unique(adjacent.begin(), adjacent.end()), adjacent.end());
+    }
     adjacent_leaves_.insert(adjacent_leaves_.end(), adjacent.begin(), adjacent.end());
     adjacent_leaf_offsets_.push_back(static_cast<int>(adjacent_leaves_.size()));
   }

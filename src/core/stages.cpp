@@ -252,8 +252,10 @@ void BendingRigidityStage::solve(SolverState& state, const SubstepContext& conte
                    context.accumulate_lambda ? lambda_.data() : nullptr, state.held_impulse.data());
 }
 
-void FoldStopStage::solve(SolverState& state, const SubstepContext&) {
-  if (!enabled_) return;
+void FoldStopStage::solve(SolverState& state, const SubstepContext& context) {
+  // With self-collision on, folds are left to it: the stops reopened the folds of a cloth lying on itself and
+  // pushed vertices through the layer below (docs/algorithm.md, "Fold stops").
+  if (context.options->self_collision.enabled) return;
   stops_.solve(state.positions.data(), state.inverse_masses.data(), state.held_impulse.data());
 }
 

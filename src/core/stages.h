@@ -110,12 +110,9 @@ class FoldStopStage : public ConstraintStage {
   StagePhase phase() const override { return StagePhase::kAfterIterations; }
   std::size_t constraintCount() const override { return stops_.size(); }
   void solve(SolverState& state, const SubstepContext& context) override;
-  /// Off: solve() does nothing (the solver turns the stops off while self-collision is on).
-  void setEnabled(bool enabled) { enabled_ = enabled; }
 
  private:
   FoldStops stops_;
-  bool enabled_ = true;
 };
 
 /// The SBD strain triangles (Green strain, or the normalised variants of the options), colour by colour.

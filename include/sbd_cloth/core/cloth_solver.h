@@ -26,7 +26,6 @@ namespace sbd_cloth {
 
 class BendingRigidityStage;
 class ObstacleContactStage;
-class FoldStopStage;
 class SelfCollisionStage;
 
 /// Identifies a kinematic group while it exists.
@@ -206,7 +205,6 @@ class ClothSolver {
   const SpringNetwork* springs_ = nullptr;              // the spring stage's network, if any
   ObstacleContactStage* contacts_ = nullptr;            // always present
   SelfCollisionStage* self_collision_ = nullptr;        // always present (idle while disabled)
-  FoldStopStage* fold_stops_ = nullptr;                 // always present
   const BendingRigidityStage* rigidity_ = nullptr;      // always present (idle while the rigidity is 0)
   ObstacleContacts& obstacleContacts();
   const ObstacleContacts& obstacleContacts() const;
