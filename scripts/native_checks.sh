@@ -22,4 +22,4 @@ cmake -S "${SBD_CLOTH_REPO}/test/native" -B "${build}" -DCMAKE_CXX_COMPILER=clan
   > "${build}/configure.log" 2>&1 || { tail -n 40 "${build}/configure.log"; exit 1; }
 cmake --build "${build}" -j2 > "${build}/build.log" 2>&1 || { tail -n 60 "${build}/build.log"; exit 1; }
 cd "${build}"
-ctest --output-on-failure --timeout $((fuzz_seconds + 600))
+ctest -j2 --output-on-failure --timeout $((fuzz_seconds + 600))

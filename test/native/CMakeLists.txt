@@ -55,6 +55,9 @@ target_compile_options(core_sanitized PUBLIC ${SANITIZERS})
 target_compile_definitions(core_sanitized PUBLIC SBD_CLOTH_SIMD=1)
 target_link_options(core_sanitized PUBLIC ${SANITIZERS})
 
+# The 50 x 50 corner drop (7 s in the catkin build, about 75 s under the sanitizers, half of its suite) runs in
+# the catkin build only: its contacts take the code paths of the fold, crumple and teleport tests, which run here.
+set(test_self_collision_sanitized_arguments --gtest_filter=-SelfCollisionSolver.ClothFallingFromACornerOverItself)
 foreach(core_test test_mesh test_topology test_strain_triangle test_obstacles test_moving_obstacles test_metrics test_solver
                   test_bending test_extremes test_self_collision test_bending_rigidity
                   test_fold_stops)
@@ -62,13 +65,18 @@ foreach(core_test test_mesh test_topology test_strain_triangle test_obstacles te
   target_link_libraries(${core_test}_sanitized core_sanitized GTest::gtest_main)
   target_compile_definitions(${core_test}_sanitized PRIVATE SBD_CLOTH_TEST_DATA="${REPO}/test/data")
   target_include_directories(${core_test}_sanitized PRIVATE ${REPO}/src/core)
-  add_test(NAME ${core_test}_sanitized COMMAND ${core_test}_sanitized)
+  add_test(NAME ${core_test}_sanitized COMMAND ${core_test}_sanitized ${${core_test}_sanitized_arguments})
   set_tests_properties(${core_test}_sanitized PROPERTIES
     WORKING_DIRECTORY ${REPO}/test/data
     # Any sanitizer report fails the test, even one gtest would not notice.
     FAIL_REGULAR_EXPRESSION "ERROR: AddressSanitizer|runtime error:|ERROR: LeakSanitizer"
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endforeach()
+# scripts/native_checks.sh runs these on both cores; ctest starts the costliest first (seconds under the
+# sanitizers on this machine, 2026-12) so that the three long ones do not end up queued behind each other.
+set_tests_properties(test_self_collision_sanitized PROPERTIES COST 80)
+set_tests_properties(test_solver_sanitized PROPERTIES COST 148)
+set_tests_properties(test_extremes_sanitized PROPERTIES COST 106)
 
 # --- portable core (SBD_CLOTH_SIMD=0), optimised like a release build, no sanitizers --------------------------
 add_library(core_scalar STATIC ${CORE_SOURCES})
