@@ -75,19 +75,21 @@ struct BenchResult {
   int threads = 1;
 };
 
-[[noreturn]] void usage(const std::string& problem) {
+/// Prints the usage and exits: to stderr with status 2 after a problem, to stdout with status 0 for --help.
+[[noreturn]] void usage(const std::string& problem, int status = 2) {
+  std::FILE* const out = status == 0 ? stdout : stderr;
+  if (status != 0) std::fprintf(out, "sbd_cloth_bench: %s\n", problem.c_str());
   std::fprintf(
-      stderr,
-      "sbd_cloth_bench: %s\nusage: sbd_cloth_bench [--n 32,64,100,128] [--peer bullet] [--repeat 1]"
+      out,
+      "usage: sbd_cloth_bench [--n 32,64,100,128] [--peer bullet] [--repeat 1]"
       " [--substeps 10] [--iterations 1] [--seconds 2] [--rate 60] [--bullet-iterations 0] [--bullet-bending "
       "2]"
       " [--normalized] [--json] [--hang corners|corner]"
       " [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0] [--tight-level 0]"
       " [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4] [--obstacles]"
       " [--bending-rigidity 5e-6]\n"
-      "  [--self-collision on|off|both] [--threads 1]\n",
-      problem.c_str());
-  std::exit(2);
+      "  [--self-collision on|off|both] [--threads 1]\n");
+  std::exit(status);
 }
 
 double parseNumber(const std::string& flag, const char* text, double minimum = 0.0) {
@@ -110,6 +112,7 @@ BenchOptions parseArguments(int argc, char** argv) {
   BenchOptions options;
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
+    if (flag == "--help" || flag == "-h") usage("", 0);
     auto value = [&]() -> const char* {
       if (i + 1 >= argc) usage(flag + " needs a value");
       return argv[++i];

@@ -77,16 +77,18 @@ std::string defaultMeshDir() {
   return (executable.parent_path().parent_path().parent_path() / "share" / "sbd_cloth" / "meshes").string();
 }
 
-[[noreturn]] void usage(const std::string& problem) {
+/// Prints the usage and exits: to stderr with status 2 after a problem, to stdout with status 0 for --help.
+[[noreturn]] void usage(const std::string& problem, int status = 2) {
+  std::FILE* const out = status == 0 ? stdout : stderr;
+  if (status != 0) std::fprintf(out, "sbd_cloth_experiment: %s\n", problem.c_str());
   std::fprintf(
-      stderr,
-      "sbd_cloth_experiment: %s\nusage: sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,"
+      out,
+      "usage: sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,"
       "material,meshes,cantilever,drape_meter,self_collision] [--n 25,50,100] [--models none,crossover,dihedral,isometric,"
       "adaptive,lod] [--presets cotton_shirting,denim,...] [--seconds 3] [--rate 60] [--savings-level 4] "
       "[--mesh-dir DIR] [--out DIR] [--json] [--compression-springs] [--substeps 10] "
-      "[--spring-compliance 1e-4] [--bending-rigidity 5e-6]\n",
-      problem.c_str());
-  std::exit(2);
+      "[--spring-compliance 1e-4] [--bending-rigidity 5e-6]\n");
+  std::exit(status);
 }
 
 std::vector<std::string> splitList(const std::string& text) {
@@ -109,6 +111,7 @@ Options parseArguments(int argc, char** argv) {
   Options options;
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
+    if (flag == "--help" || flag == "-h") usage("", 0);
     auto value = [&]() -> std::string {
       if (i + 1 >= argc) usage(flag + " needs a value");
       return argv[++i];
@@ -162,7 +165,7 @@ Options parseArguments(int argc, char** argv) {
       if (end == text.c_str() || *end != '\0' || !(options.bending_rigidity >= 0.0) ||
           !std::isfinite(options.bending_rigidity))
         usage("--bending-rigidity needs a number >= 0 (N m), got '" + text + "'");
-    } else if (flag == "--presets") {
+    } else if (flag == "--presets" || flag == "--preset") {
       options.presets = splitList(value());
       for (const std::string& p : options.presets) {
         if (!sbd_cloth::findMaterialPreset(p))

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Runs sbd_cloth_experiment on tiny meshes and checks that every experiment emits well-formed JSON lines with
-the documented fields and counts, that the shapes are written, and that a bad argument is refused.
+the documented fields and counts, that the shapes are written, that a bad argument is refused and that --help prints the usage.
 Usage: check_experiment_output.py PATH_TO_sbd_cloth_experiment"""
 import json
 import os
@@ -129,6 +129,9 @@ def main():
     bad = subprocess.run([binary, "--presets", "tinfoil"], capture_output=True, text=True, timeout=60)
     if bad.returncode != 2 or "unknown preset 'tinfoil' (presets: cotton_shirting, denim" not in bad.stderr:
         fail("bad preset name: exit %d, %s" % (bad.returncode, bad.stderr))
+    usage = subprocess.run([binary, "--help"], capture_output=True, text=True, timeout=60)
+    if usage.returncode != 0 or not usage.stdout.startswith("usage: sbd_cloth_experiment [--experiment hang_corner,"):
+        fail("--help: exit %d, stdout %r" % (usage.returncode, usage.stdout))
     print("OK: %d JSON lines, every experiment and field present" % len(rows))
 
 
