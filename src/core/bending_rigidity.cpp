@@ -4,7 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
+#include <cstdint>
+#include <unordered_map>
 
 namespace sbd_cloth {
 namespace {
@@ -20,19 +21,40 @@ double cotangent(const Vec3& a, const Vec3& b) {
 BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topology) {
   (void)topology;
   const std::vector<Vec3>& p = mesh.positions;
-  // Opposite vertices of every edge; triangles of every edge.
-  std::map<std::pair<VertexIndex, VertexIndex>, std::vector<std::size_t>> edge_triangles;
-  auto key = [](VertexIndex a, VertexIndex b) { return std::make_pair(std::min(a, b), std::max(a, b)); };
+  // The triangles of every edge (the first two, in triangle order, and how many): a hash map, since the
+  // elements below look edges up about 20 times per triangle (an ordered map of vectors took a large part of
+  // the start-up at 250 x 250).
+  struct EdgeTriangles {
+    std::size_t first[2] = {0, 0};
+    std::size_t count = 0;
+    std::size_t size() const { return count; }
+    std::size_t operator[](int k) const { return first[k]; }
+  };
+  std::unordered_map<std::uint64_t, EdgeTriangles> edge_triangles;
+  edge_triangles.reserve(3 * mesh.triangles.size());
+  auto key = [](VertexIndex a, VertexIndex b) {
+    return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint64_t>(std::max(a, b));
+  };
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-    for (int k = 0; k < 3; ++k) edge_triangles[key(mesh.triangles[t][k], mesh.triangles[t][(k + 1) % 3])].push_back(t);
+    for (int k = 0; k < 3; ++k) {
+      EdgeTriangles& sharing = edge_triangles[key(mesh.triangles[t][k], mesh.triangles[t][(k + 1) % 3])];
+      if (sharing.count < 2) sharing.first[sharing.count] = t;
+      ++sharing.count;
+    }
   }
+  const auto triangles_of = [&](std::uint64_t edge) -> const EdgeTriangles& { return edge_triangles.at(edge); };
   auto opposite = [&](std::size_t t, VertexIndex a, VertexIndex b) {
     for (VertexIndex v : mesh.triangles[t]) {
       if (v != a && v != b) return v;
     }
     return a;
   };
+  // Room for a regular mesh's elements (a stencil of 12 vertices and 9 rows per triangle), so that the arrays
+  // (108 MB of coefficients at 250 x 250) are not copied as they grow; pages that stay unused are never touched.
   elements_.reserve(mesh.triangles.size());
+  stencil_.reserve(12 * mesh.triangles.size());
+  scale_.reserve(9 * mesh.triangles.size());
+  coefficient_.reserve(9 * 12 * mesh.triangles.size());
   for (std::size_t ti = 0; ti < mesh.triangles.size(); ++ti) {
     const Triangle& t = mesh.triangles[ti];
     const Vec3 u = p[t[1]] - p[t[0]];
@@ -47,10 +69,10 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
     };
     // The hinged edges whose relations fit this triangle's II: its own and those of the triangles across
     // them (up to 9).
-    std::vector<std::pair<VertexIndex, VertexIndex>> hinges;
+    std::vector<std::uint64_t> hinges;
     std::vector<std::size_t> across;
     for (int k = 0; k < 3; ++k) {
-      const auto& sharing = edge_triangles[key(t[k], t[(k + 1) % 3])];
+      const EdgeTriangles& sharing = triangles_of(key(t[k], t[(k + 1) % 3]));
       if (sharing.size() != 2) continue;
       hinges.push_back(key(t[k], t[(k + 1) % 3]));
       across.push_back(sharing[0] == ti ? sharing[1] : sharing[0]);
@@ -60,7 +82,7 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
         const Triangle& o = mesh.triangles[other];
         for (int k = 0; k < 3; ++k) {
           const auto edge = key(o[k], o[(k + 1) % 3]);
-          if (edge_triangles[edge].size() == 2 && std::find(hinges.begin(), hinges.end(), edge) == hinges.end())
+          if (triangles_of(edge).size() == 2 && std::find(hinges.begin(), hinges.end(), edge) == hinges.end())
             hinges.push_back(edge);
         }
       }
@@ -77,8 +99,9 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
     Eigen::MatrixXd rows(hinges.size(), 3);
     std::vector<std::vector<std::pair<int, double>>> hinge_weights(hinges.size());
     for (std::size_t h = 0; h < hinges.size(); ++h) {
-      const auto [a, b] = hinges[h];
-      const auto& sharing = edge_triangles[hinges[h]];
+      const VertexIndex a = static_cast<VertexIndex>(hinges[h] >> 32);
+      const VertexIndex b = static_cast<VertexIndex>(hinges[h] & 0xffffffffu);
+      const EdgeTriangles& sharing = triangles_of(hinges[h]);
       // Bergou et al. 2006, eq. 7 notation: edge x0-x1, opposite x2 and x3.
       const VertexIndex o0 = opposite(sharing[0], a, b), o1 = opposite(sharing[1], a, b);
       const Vec3 &x0 = p[a], &x1 = p[b], &x2 = p[o0], &x3 = p[o1];
@@ -136,29 +159,65 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
     coefficient_.insert(coefficient_.end(), row_coefficients.begin(), row_coefficients.end());
     elements_.push_back(element);
   }
-  // Assemble K = sum over rows of scale^2 a a^T.
+  // Assemble K = sum over rows of scale^2 a a^T, in CSR with each row's columns ascending. The pattern first:
+  // row v holds every vertex that shares an element's stencil with v (from the elements of each vertex, with a
+  // per-vertex mark instead of a set). Then each entry sums its terms in element, row, i, j order. (A map per
+  // row, as before, gave the same matrix bit for bit and took most of the start-up at 250 x 250: 2.3 million
+  // nodes, about 4 s here.)
   const std::size_t n = mesh.vertexCount();
-  std::vector<std::map<VertexIndex, double>> rows_of(n);
+  std::vector<std::uint32_t> element_offsets(n + 1, 0), elements_of;
   for (const RigidityElement& element : elements_) {
-    const VertexIndex* stencil = stencil_.data() + element.first_vertex;
-    for (std::uint32_t k = 0; k < element.row_count; ++k) {
-      const double s2 = scale_[element.first_row + k] * scale_[element.first_row + k];
-      const double* a = coefficient_.data() + element.first_coefficient + k * element.vertex_count;
-      for (std::uint32_t i = 0; i < element.vertex_count; ++i) {
-        for (std::uint32_t j = 0; j < element.vertex_count; ++j) rows_of[stencil[i]][stencil[j]] += s2 * a[i] * a[j];
-      }
+    for (std::uint32_t i = 0; i < element.vertex_count; ++i) ++element_offsets[stencil_[element.first_vertex + i] + 1];
+  }
+  for (std::size_t v = 0; v < n; ++v) element_offsets[v + 1] += element_offsets[v];
+  elements_of.resize(element_offsets[n]);
+  {
+    std::vector<std::uint32_t> fill(element_offsets.begin(), element_offsets.end() - 1);
+    for (std::uint32_t e = 0; e < elements_.size(); ++e) {
+      const RigidityElement& element = elements_[e];
+      for (std::uint32_t i = 0; i < element.vertex_count; ++i) elements_of[fill[stencil_[element.first_vertex + i]]++] = e;
     }
   }
   matrix_offsets_.assign(n + 1, 0);
+  matrix_columns_.reserve(40 * n);  // a regular mesh's rows hold 37 columns
+  std::vector<std::size_t> marked_by(n, n);
   for (std::size_t v = 0; v < n; ++v) {
-    double row_sum = 0.0;
-    for (const auto& [column, value] : rows_of[v]) {
-      matrix_columns_.push_back(column);
-      matrix_values_.push_back(value);
-      row_sum += std::abs(value);
+    for (std::uint32_t k = element_offsets[v]; k < element_offsets[v + 1]; ++k) {
+      const RigidityElement& element = elements_[elements_of[k]];
+      for (std::uint32_t j = 0; j < element.vertex_count; ++j) {
+        const VertexIndex column = stencil_[element.first_vertex + j];
+        if (marked_by[column] == v) continue;
+        marked_by[column] = v;
+        matrix_columns_.push_back(column);
+      }
     }
+    std::sort(matrix_columns_.begin() + matrix_offsets_[v], matrix_columns_.end());
     matrix_offsets_[v + 1] = static_cast<std::uint32_t>(matrix_columns_.size());
-    row_sums_.push_back(row_sum);
+  }
+  matrix_values_.assign(matrix_columns_.size(), 0.0);
+  std::vector<std::uint32_t> entry;  // per element: the CSR index of (stencil i, stencil j)
+  for (const RigidityElement& element : elements_) {
+    const VertexIndex* stencil = stencil_.data() + element.first_vertex;
+    const std::uint32_t m = element.vertex_count;
+    entry.resize(static_cast<std::size_t>(m) * m);
+    for (std::uint32_t i = 0; i < m; ++i) {
+      const auto row_begin = matrix_columns_.begin() + matrix_offsets_[stencil[i]];
+      const auto row_end = matrix_columns_.begin() + matrix_offsets_[stencil[i] + 1];
+      for (std::uint32_t j = 0; j < m; ++j)
+        entry[i * m + j] = static_cast<std::uint32_t>(std::lower_bound(row_begin, row_end, stencil[j]) -
+                                                      matrix_columns_.begin());
+    }
+    for (std::uint32_t k = 0; k < element.row_count; ++k) {
+      const double s2 = scale_[element.first_row + k] * scale_[element.first_row + k];
+      const double* a = coefficient_.data() + element.first_coefficient + k * m;
+      for (std::uint32_t i = 0; i < m; ++i) {
+        for (std::uint32_t j = 0; j < m; ++j) matrix_values_[entry[i * m + j]] += s2 * a[i] * a[j];
+      }
+    }
+  }
+  row_sums_.assign(n, 0.0);
+  for (std::size_t v = 0; v < n; ++v) {
+    for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) row_sums_[v] += std::abs(matrix_values_[e]);
   }
 }
 
