@@ -57,6 +57,36 @@ int rigiditySubsteps(const ClothSolver& solver, double dt, int minimum) {
   return std::max(minimum, static_cast<int>(std::ceil(std::sqrt(ratio))));
 }
 
+/// Substeps that keep the membrane at its stated stiffness. With one iteration and lambda reset every substep,
+/// XPBD settles where a strain constraint's force is C / (alpha + h^2 sum_k w_k |grad_k C|^2) (Macklin et al.
+/// 2016, eq. 18 with one iteration; algorithm.md "Bending rigidity", "Small steps"): softer than the material's
+/// 1 / alpha by a numerical compliance that grows as h^2 / l^4. Returns the smallest substep count for which that
+/// term is at most `tolerance` times alpha for every triangle's stretch and shear constraints at rest (F = I).
+int membraneSubsteps(const ClothSolver& solver, double dt, double tolerance) {
+  const SolverOptions& options = solver.options();
+  double worst = 0.0;  // max over the constraints of sum_k w_k |grad_k C|^2 / alpha, 1/s^2
+  for (const sbd_cloth::StrainTriangleRest& t : solver.strainTriangles()) {
+    double w[3];
+    for (int k = 0; k < 3; ++k) {
+      const VertexIndex v = t.vertices[k];
+      w[k] = solver.isPinned(v) || solver.masses()[v] <= 0.0 ? 0.0 : 1.0 / solver.masses()[v];
+    }
+    // At rest f_1, f_2 are orthonormal: |grad_k S_ii|^2 = 4 q_ki^2 and |grad_k S_12|^2 = q_k1^2 + q_k2^2, with
+    // q_k row k - 1 of Q^-1 for k = 1, 2 and q_0 = -(q_1 + q_2).
+    const sbd_cloth::Mat2& q = t.inverse_q;
+    const double rows[3][2] = {{-q(0, 0) - q(1, 0), -q(0, 1) - q(1, 1)}, {q(0, 0), q(0, 1)}, {q(1, 0), q(1, 1)}};
+    double stretch[2] = {0.0, 0.0}, shear = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      for (int i = 0; i < 2; ++i) stretch[i] += w[k] * 4.0 * rows[k][i] * rows[k][i];
+      shear += w[k] * (rows[k][0] * rows[k][0] + rows[k][1] * rows[k][1]);
+    }
+    // alpha = compliance / rest area per constraint.
+    worst = std::max({worst, std::max(stretch[0], stretch[1]) * t.rest_area / options.stretch_compliance,
+                      shear * t.rest_area / options.shear_compliance});
+  }
+  return static_cast<int>(std::ceil(dt * std::sqrt(worst / tolerance)));
+}
+
 /// Worst figures over a run, as the experiments report them.
 struct Worst {
   double max_stretch = 0.0;
@@ -204,10 +234,17 @@ void cantileverExperiment(const FabricRunOptions& options) {
 
 namespace {
 
-/// A disc of radius `radius` in the xy plane at height z: rings k = 1..N at radius k R / N with 6k vertices
-/// each (near-equilateral triangles), N = round(n / 2) so that n vertices span the diameter.
-ClothMesh makeDisc(double radius, int n, double z) {
+/// A disc of radius `radius` in the xy plane at height z: rings k = 1..N with 6k vertices each (near-equilateral
+/// triangles), N = round(n / 2) so that n vertices span the diameter. One ring lies exactly on the support's edge
+/// (`support_radius`): N_s = round(N support_radius / radius) rings inside it, N - N_s outside, each part evenly
+/// spaced. With rings at k R / N the clamp (the vertices within the support) reached only 8.1 cm at n = 25.
+ClothMesh makeDisc(double radius, double support_radius, int n, double z) {
   const int rings = std::max(2, (n + 1) / 2);
+  const int inner_rings = std::clamp(static_cast<int>(std::lround(rings * support_radius / radius)), 1, rings - 1);
+  auto ringRadius = [&](int k) {
+    return k <= inner_rings ? support_radius * k / inner_rings
+                            : support_radius + (radius - support_radius) * (k - inner_rings) / (rings - inner_rings);
+  };
   std::vector<double> vertices = {0.0, 0.0, z};
   std::vector<int> triangles;
   std::vector<int> first = {0};  // index of each ring's first vertex; ring 0 is the centre
@@ -215,7 +252,7 @@ ClothMesh makeDisc(double radius, int n, double z) {
     first.push_back(static_cast<int>(vertices.size() / 3));
     for (int i = 0; i < 6 * k; ++i) {
       const double angle = 2.0 * kPi * i / (6 * k);
-      vertices.insert(vertices.end(), {radius * k / rings * std::cos(angle), radius * k / rings * std::sin(angle), z});
+      vertices.insert(vertices.end(), {ringRadius(k) * std::cos(angle), ringRadius(k) * std::sin(angle), z});
     }
   }
   // Between ring k-1 (6(k-1) vertices, or the centre) and ring k (6k): walk both rings by angle.
@@ -267,71 +304,136 @@ double projectedArea(const std::vector<Vec3>& x, const std::vector<sbd_cloth::Tr
   return pixel * pixel * static_cast<double>(std::count(covered.begin(), covered.end(), 1));
 }
 
+
+/// Nodes of a drape: maxima of the rim's projected radius r(theta) around the rim (the last ring's vertices in
+/// angular order), counted as rises from below mean - band to above mean + band, band = 15 % of the range.
+int countNodes(const std::vector<Vec3>& x, int rim_vertices) {
+  std::vector<double> r;
+  for (std::size_t v = x.size() - rim_vertices; v < x.size(); ++v) r.push_back(std::hypot(x[v].x(), x[v].y()));
+  const double mean = std::accumulate(r.begin(), r.end(), 0.0) / static_cast<double>(r.size());
+  const auto [low, high] = std::minmax_element(r.begin(), r.end());
+  const double band = 0.15 * (*high - *low);
+  int state = 0, nodes = 0;
+  for (int pass = 0; pass < 2; ++pass) {  // the first pass finds the state at the rim's start
+    for (double radius : r) {
+      const int now = radius > mean + band ? 1 : (radius < mean - band ? -1 : 0);
+      if (now == 0 || now == state) continue;
+      if (pass == 1 && now == 1 && state == -1) ++nodes;
+      state = now;
+    }
+  }
+  return nodes;
+}
+
 }  // namespace
 
 void drapeMeterExperiment(const FabricRunOptions& options) {
   constexpr double kSpecimenRadius = 0.15, kSupportRadius = 0.09;
+  // Settled: the coefficient's last kSettleChecks values, kCheckEvery s apart, lie within kSettledChange (a
+  // window of 1.2 s, longer than the swing of the skirt, about 1 s, and sampled 6 times per window so that a
+  // swing cannot alias into a flat line). The longest run is options.seconds.
+  constexpr double kSettledChange = 0.002, kCheckEvery = 0.2;
+  constexpr std::size_t kSettleChecks = 7;
+  // The membrane's numerical compliance at most this times the material's on the worst (rim) triangle.
+  constexpr double kMembraneTolerance = 1.0;
+  const double support = kPi * kSupportRadius * kSupportRadius;
+  const double specimen_area = kPi * kSpecimenRadius * kSpecimenRadius;
   if (!options.json) {
     std::printf(
-        "\n## drape_meter: Cusick drape coefficient, 30 cm disc clamped between 18 cm discs, %.1f s\n"
-        "\n| preset | n | vertices | drape coefficient | max stretch (run) | degenerate (run) | substeps | "
-        "ms/step |\n|---|---|---|---|---|---|---|---|\n",
-        options.seconds);
+        "\n## drape_meter: Cusick drape coefficient, 30 cm disc clamped between 18 cm discs, until settled (at "
+        "most %.1f s), %d specimens\n"
+        "\n| preset | n | specimen | vertices | drape coefficient | nodes | settled after s | max stretch (run) | "
+        "degenerate (run) | substeps | ms/step |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        options.seconds, options.specimens);
   }
   for (const std::string& name : options.presets) {
     const MaterialPreset& material = preset(name);
-    std::vector<double> coefficients;
+    std::vector<double> means;
     for (int n : options.sizes) {
-      ClothMesh disc = makeDisc(kSpecimenRadius, n, 0.5);
-      // A deterministic out-of-plane ripple of 0.1 mm breaks the mesh's six-fold symmetry, as a real
-      // specimen's irregularities do; the fold count is the cloth's, not the mesh's.
-      std::mt19937 random(12345);
-      std::uniform_real_distribution<double> noise(-1e-4, 1e-4);
-      for (Vec3& p : disc.positions) p.z() += noise(random);
-      SolverOptions solver_options = presetOptions(material);
-      solver_options.bending.pin_ring = 0;
-      ClothSolver solver(disc, solver_options);
-      for (std::size_t v = 0; v < disc.vertexCount(); ++v) {
-        const Vec3& p = disc.positions[v];
-        if (std::hypot(p.x(), p.y()) <= kSupportRadius + 1e-9) solver.pin(static_cast<VertexIndex>(v));
+      std::vector<double> coefficients;
+      for (int specimen = 1; specimen <= options.specimens; ++specimen) {
+        ClothMesh disc = makeDisc(kSpecimenRadius, kSupportRadius, n, 0.5);
+        const int rim_vertices = 6 * std::max(2, (n + 1) / 2);
+        // A deterministic out-of-plane ripple of 0.1 mm breaks the mesh's six-fold symmetry, as a real
+        // specimen's irregularities do; the fold count is the cloth's, not the mesh's. Each specimen has its own
+        // seed: the fold count is multistable (results.md), so one specimen is not a measurement.
+        std::mt19937 random(static_cast<unsigned>(specimen));
+        std::uniform_real_distribution<double> noise(-1e-4, 1e-4);
+        for (Vec3& p : disc.positions) p.z() += noise(random);
+        SolverOptions solver_options = presetOptions(material);
+        solver_options.bending.pin_ring = 0;
+        // The material alone: membrane and rigidity. The lod springs spread point loads at pins and grasps
+        // (the clamp holds a whole disc here); their tension-only stiffness (1e-4 m/N, not the preset's) over a
+        // span of 2 rings at n = 25 and 50 (23 and 12 mm) changed the coefficient by 7 % at n = 25.
+        solver_options.bending.model = sbd_cloth::BendingModel::kNone;
+        ClothSolver solver(disc, solver_options);
+        for (std::size_t v = 0; v < disc.vertexCount(); ++v) {
+          const Vec3& p = disc.positions[v];
+          if (std::hypot(p.x(), p.y()) <= kSupportRadius + 1e-9) solver.pin(static_cast<VertexIndex>(v));
+        }
+        solver_options.substeps = std::max(rigiditySubsteps(solver, 1.0 / kRate, 10),
+                                           membraneSubsteps(solver, 1.0 / kRate, kMembraneTolerance));
+        solver.setOptions(solver_options);
+        auto coefficientNow = [&]() {
+          const double shadow = projectedArea(solver.positions(), disc.triangles, kSpecimenRadius * 1.05);
+          return (shadow - support) / (specimen_area - support);
+        };
+        Worst worst;
+        std::vector<double> times, checks;  // checks: the coefficient every kCheckEvery s
+        const int steps = std::max(1, static_cast<int>(std::lround(options.seconds * kRate)));
+        const int check_steps = static_cast<int>(std::lround(kCheckEvery * kRate));
+        double settled_after = -1.0;
+        int s = 0;
+        for (; s < steps && settled_after < 0.0; ++s) {
+          times.push_back(1e3 * solver.step(1.0 / kRate).step_time);
+          worst.add(solver.metrics());
+          if ((s + 1) % check_steps != 0) continue;
+          checks.push_back(coefficientNow());
+          if (checks.size() < kSettleChecks) continue;
+          const auto [low, high] = std::minmax_element(checks.end() - kSettleChecks, checks.end());
+          if (*high - *low < kSettledChange) settled_after = (s + 1) / kRate;
+        }
+        std::sort(times.begin(), times.end());
+        const double coefficient = coefficientNow();
+        const int nodes = countNodes(solver.positions(), rim_vertices);
+        coefficients.push_back(coefficient);
+        if (!options.out_dir.empty()) {
+          std::string file = options.out_dir + "/drape_meter_" + name + "_n" + std::to_string(n);
+          if (specimen > 1) file += "_s" + std::to_string(specimen);
+          std::ofstream obj(file + ".obj");
+          for (const Vec3& p : solver.positions()) obj << "v " << p.x() << " " << p.y() << " " << p.z() << "\n";
+          for (const auto& t : disc.triangles) obj << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+        }
+        if (options.json) {
+          printCommon("drape_meter", name, n, disc.vertexCount(),
+                      solver.bendingConstraintCount() + solver.bendingRigidity().size(), worst, times[times.size() / 2]);
+          std::printf(
+              ", \"specimen\": %d, \"drape_coefficient\": %.6g, \"nodes\": %d, \"settled\": %s, \"seconds\": %.6g, "
+              "\"bending_length\": %.6g, \"substeps\": %d}\n",
+              specimen, coefficient, nodes, settled_after > 0.0 ? "true" : "false", s / kRate,
+              sbd_cloth::bendingLength(material.bending_rigidity, material.areal_density, kGravity),
+              solver_options.substeps);
+        } else {
+          char settled[32];
+          if (settled_after > 0.0) std::snprintf(settled, sizeof settled, "%.1f", settled_after);
+          else std::snprintf(settled, sizeof settled, "not by %.1f", s / kRate);
+          std::printf("| %s | %d | %d | %zu | %.3f | %d | %s | %.3f | %d | %d | %.1f |\n", name.c_str(), n, specimen,
+                      disc.vertexCount(), coefficient, nodes, settled, worst.max_stretch, worst.degenerate,
+                      solver_options.substeps, times[times.size() / 2]);
+        }
+        std::fflush(stdout);
       }
-      solver_options.substeps = rigiditySubsteps(solver, 1.0 / kRate, 10);
-      solver.setOptions(solver_options);
-      Worst worst;
-      std::vector<double> times;
-      const int steps = std::max(1, static_cast<int>(std::lround(options.seconds * kRate)));
-      for (int s = 0; s < steps; ++s) {
-        times.push_back(1e3 * solver.step(1.0 / kRate).step_time);
-        worst.add(solver.metrics());
-      }
-      std::sort(times.begin(), times.end());
-      const double support = kPi * kSupportRadius * kSupportRadius;
-      const double specimen = kPi * kSpecimenRadius * kSpecimenRadius;
-      const double shadow = projectedArea(solver.positions(), disc.triangles, kSpecimenRadius * 1.05);
-      const double coefficient = (shadow - support) / (specimen - support);
-      coefficients.push_back(coefficient);
-      if (!options.out_dir.empty()) {
-        std::ofstream obj(options.out_dir + "/drape_meter_" + name + "_n" + std::to_string(n) + ".obj");
-        for (const Vec3& p : solver.positions()) obj << "v " << p.x() << " " << p.y() << " " << p.z() << "\n";
-        for (const auto& t : disc.triangles) obj << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
-      }
-      if (options.json) {
-        printCommon("drape_meter", name, n, disc.vertexCount(),
-                    solver.bendingConstraintCount() + solver.bendingRigidity().size(), worst, times[times.size() / 2]);
-        std::printf(", \"drape_coefficient\": %.6g, \"bending_length\": %.6g, \"substeps\": %d}\n", coefficient,
-                    sbd_cloth::bendingLength(material.bending_rigidity, material.areal_density, kGravity),
-                    solver_options.substeps);
-      } else {
-        std::printf("| %s | %d | %zu | %.3f | %.3f | %d | %d | %.1f |\n", name.c_str(), n, disc.vertexCount(),
-                    coefficient, worst.max_stretch, worst.degenerate, solver_options.substeps,
-                    times[times.size() / 2]);
-      }
-      std::fflush(stdout);
-    }
-    if (coefficients.size() > 1 && !options.json) {
+      const double mean = std::accumulate(coefficients.begin(), coefficients.end(), 0.0) / coefficients.size();
       const auto [low, high] = std::minmax_element(coefficients.begin(), coefficients.end());
-      std::printf("| %s | spread | | %.1f %% of the mean | | | | |\n", name.c_str(),
-                  100.0 * (*high - *low) / (std::accumulate(coefficients.begin(), coefficients.end(), 0.0) / coefficients.size()));
+      means.push_back(mean);
+      if (!options.json) {
+        std::printf("| %s | %d | mean | | **%.3f** (%.3f-%.3f) | | | | | | |\n", name.c_str(), n, mean, *low, *high);
+      }
+    }
+    if (means.size() > 1 && !options.json) {
+      const auto [low, high] = std::minmax_element(means.begin(), means.end());
+      std::printf("| %s | spread of the means | | | %.1f %% of their mean | | | | | | |\n", name.c_str(),
+                  100.0 * (*high - *low) / (std::accumulate(means.begin(), means.end(), 0.0) / means.size()));
     }
   }
 }

@@ -11,7 +11,9 @@ struct FabricRunOptions {
   std::vector<int> sizes;            ///< resolutions n (cantilever: segments along the strip; drape: vertices
                                      ///< across the disc's diameter)
   std::vector<std::string> presets;  ///< material preset names
-  double seconds = 3.0;              ///< drape meter: simulated time per run, s
+  double seconds = 3.0;              ///< drape meter: longest simulated time per specimen, s (it stops
+                                     ///< earlier once the drape coefficient has settled)
+  int specimens = 4;                 ///< drape meter: specimens (noise seeds 1..specimens) per preset and n
   bool json = false;
   std::string out_dir;  ///< drape meter: final shapes as OBJ (empty = none)
 };

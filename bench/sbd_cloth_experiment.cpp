@@ -10,7 +10,7 @@
 //                        [--n 25,50,100] [--models none,crossover,dihedral,isometric,adaptive,lod]
 //                        [--presets cotton_shirting,denim,...] [--seconds 3] [--rate 60]
 //                        [--savings-level 4] [--mesh-dir DIR] [--out DIR] [--json] [--compression-springs]
-//                        [--substeps 10] [--spring-compliance 1e-4] [--bending-rigidity 5e-6]
+//                        [--substeps 10] [--spring-compliance 1e-4] [--bending-rigidity 5e-6] [--specimens 4]
 // The meshes experiment reads disc.obj and hexagon_uv.obj from --mesh-dir (and builds a jittered and a
 // quad-triangulated square itself), by default the package's share
 // directory next to the executable (<prefix>/share/sbd_cloth/meshes for <prefix>/lib/sbd_cloth/), where the build
@@ -67,6 +67,7 @@ struct Options {
   double spring_compliance = 0.0;  // 0 = the solver's default
   std::vector<std::string> presets;  // cantilever and drape_meter; empty = every preset
   double bending_rigidity = -1.0;    // < 0 = the solver's default (the cotton_shirting preset's)
+  int specimens = 4;                 // drape_meter: specimens (noise seeds) per preset and resolution
 };
 
 /// <prefix>/share/sbd_cloth/meshes for this executable at <prefix>/lib/sbd_cloth/sbd_cloth_experiment.
@@ -87,7 +88,7 @@ std::string defaultMeshDir() {
       "material,meshes,cantilever,drape_meter,self_collision] [--n 25,50,100] [--models none,crossover,dihedral,isometric,"
       "adaptive,lod] [--presets cotton_shirting,denim,...] [--seconds 3] [--rate 60] [--savings-level 4] "
       "[--mesh-dir DIR] [--out DIR] [--json] [--compression-springs] [--substeps 10] "
-      "[--spring-compliance 1e-4] [--bending-rigidity 5e-6]\n");
+      "[--spring-compliance 1e-4] [--bending-rigidity 5e-6] [--specimens 4]\n");
   std::exit(status);
 }
 
@@ -171,6 +172,10 @@ Options parseArguments(int argc, char** argv) {
         if (!sbd_cloth::findMaterialPreset(p))
           usage("unknown preset '" + p + "' (presets: " + sbd_cloth::materialPresetNames() + ")");
       }
+    } else if (flag == "--specimens") {
+      const double specimens = positiveNumber(flag, value());
+      if (specimens != std::floor(specimens)) usage("--specimens needs an integer >= 1");
+      options.specimens = static_cast<int>(specimens);
     } else if (flag == "--spring-compliance") {
       options.spring_compliance = positiveNumber(flag, value());
     } else {
@@ -668,6 +673,7 @@ int main(int argc, char** argv) {
           for (const sbd_cloth::MaterialPreset& p : sbd_cloth::materialPresets()) fabric.presets.push_back(p.name);
         }
         fabric.seconds = options.seconds;
+        fabric.specimens = options.specimens;
         fabric.json = options.json;
         fabric.out_dir = options.out_dir;
         if (experiment == "cantilever") sbd_cloth_bench::cantileverExperiment(fabric);

@@ -15,6 +15,7 @@ PRESETS = ["cotton_shirting", "denim"]  # the fabric experiments on two presets 
 CANTILEVER = ["preset", "bending_length", "expected_bending_length", "tip_deflection", "elastica_tip_deflection",
               "length_ratio", "substeps"]
 SIZES = [6, 8]
+SPECIMENS = 2  # drape_meter specimens (noise seeds) per preset and size
 
 
 def fail(message):
@@ -26,7 +27,7 @@ def main():
     binary = sys.argv[1]
     with tempfile.TemporaryDirectory() as out:
         run = subprocess.run([binary, "--n", ",".join(map(str, SIZES)), "--seconds", "0.1", "--json", "--out", out,
-                              "--presets", ",".join(PRESETS)],
+                              "--presets", ",".join(PRESETS), "--specimens", str(SPECIMENS)],
                              capture_output=True, text=True, timeout=300)
         if run.returncode != 0:
             fail("exit code %d: %s" % (run.returncode, run.stderr))
@@ -51,7 +52,7 @@ def main():
         expected = {"hang_corner": len(SIZES) * len(MODELS), "drape": len(SIZES) * len(MODELS),
                     "lod_savings": 2 * len(SIZES), "material": 5 * (len(MODELS) - 1), "meshes": 4 * len(MODELS),
                     "drape_spread": len(MODELS), "cantilever": 4 * len(SIZES) * len(PRESETS),
-                    "drape_meter": len(SIZES) * len(PRESETS)}
+                    "drape_meter": len(SIZES) * len(PRESETS) * SPECIMENS}
         for experiment, count in expected.items():
             if len(of(experiment)) != count:
                 fail("%s: %d rows, expected %d" % (experiment, len(of(experiment)), count))
@@ -78,6 +79,12 @@ def main():
         for row in of("drape_meter"):
             if not 0.0 < row.get("drape_coefficient", -1.0) <= 1.05:
                 fail("drape_meter row without a drape coefficient in (0, 1]: %s" % row)
+            if not (isinstance(row.get("nodes"), int) and isinstance(row.get("settled"), bool)
+                    and 0.0 < row.get("seconds", -1.0) <= 0.1 + 1e-9):
+                fail("drape_meter row without nodes / settled / seconds (at most --seconds): %s" % row)
+        if sorted({(r["preset"], r["n"], r["specimen"]) for r in of("drape_meter")}) != sorted(
+                (p, n, s) for p in PRESETS for n in SIZES for s in range(1, SPECIMENS + 1)):
+            fail("drape_meter specimens: %s" % sorted({(r["preset"], r["n"], r["specimen"]) for r in of("drape_meter")}))
         for row in of("drape"):
             if "sag" not in row or "tip_droop" not in row:
                 fail("drape row without sag / tip_droop: %s" % row)
@@ -132,6 +139,9 @@ def main():
     usage = subprocess.run([binary, "--help"], capture_output=True, text=True, timeout=60)
     if usage.returncode != 0 or not usage.stdout.startswith("usage: sbd_cloth_experiment [--experiment hang_corner,"):
         fail("--help: exit %d, stdout %r" % (usage.returncode, usage.stdout))
+    bad = subprocess.run([binary, "--specimens", "1.5"], capture_output=True, text=True, timeout=60)
+    if bad.returncode != 2 or "--specimens needs an integer >= 1" not in bad.stderr:
+        fail("bad specimen count: exit %d, %s" % (bad.returncode, bad.stderr))
     print("OK: %d JSON lines, every experiment and field present" % len(rows))
 
 
