@@ -364,7 +364,7 @@ void drapeMeterExperiment(const FabricRunOptions& options) {
         solver_options.bending.pin_ring = 0;
         // The material alone: membrane and rigidity. The lod springs spread point loads at pins and grasps
         // (the clamp holds a whole disc here); their tension-only stiffness (1e-4 m/N, not the preset's) over a
-        // span of 2 rings at n = 25 and 50 (23 and 12 mm) changed the coefficient by 7 % at n = 25.
+        // span of 2 rings at n = 25 and 50 (23 and 12 mm) moved the coefficient by 6 % at n = 25 (results.md).
         solver_options.bending.model = sbd_cloth::BendingModel::kNone;
         ClothSolver solver(disc, solver_options);
         for (std::size_t v = 0; v < disc.vertexCount(); ++v) {
