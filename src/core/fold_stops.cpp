@@ -10,7 +10,8 @@ FoldStops::FoldStops(const ClothMesh& mesh, const MeshTopology& topology)
     : triangles_(mesh.triangles),
       stops_(mesh.triangles.size()),
       normals_(mesh.triangles.size()),
-      last_pass_(mesh.triangles.size(), -1) {
+      last_pass_(mesh.triangles.size(), -1),
+      beside_held_(mesh.vertexCount(), 0) {
   // Reserved here, so that stepping does not allocate.
   active_.reserve(triangles_.size());
   opened_.reserve(triangles_.size());
@@ -87,7 +88,7 @@ void FoldStops::open(int t, Vec3* x, const double* w, Vec3* held_impulse) {
   opened_.push_back(t);
 }
 
-void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse) {
+void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope) {
   // A hinge is folded past 90 degrees exactly when the two (consistently oriented) normals point apart. The
   // sweep over every triangle is the stops' whole cost while nothing is folded, so it runs on flat arrays: the
   // normals, then the first neighbour of each watched triangle (almost always on the same side, which ends the
@@ -107,9 +108,28 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse) {
     normal[3 * t + 1] = u2 * v0 - u0 * v2;
     normal[3 * t + 2] = u0 * v1 - u1 * v0;
   }
+  // Beside held vertices only: the corners of every triangle with a held corner are flagged, and a triangle is
+  // watched when one of its corners is. (The vertices beside a held one are exactly those sharing a triangle
+  // with it.)
+  const bool everywhere = scope == Scope::kEverywhere;
+  auto watched = [&](int t) {
+    const Triangle& tri = triangles_[t];
+    return everywhere || beside_held_[tri[0]] || beside_held_[tri[1]] || beside_held_[tri[2]];
+  };
+  if (!everywhere) {
+    bool any_held = false;
+    beside_held_.assign(beside_held_.size(), 0);
+    for (const Triangle& tri : triangles_) {
+      if (w[tri[0]] == 0.0 || w[tri[1]] == 0.0 || w[tri[2]] == 0.0) {
+        for (const VertexIndex v : tri) beside_held_[v] = 1;
+        any_held = true;
+      }
+    }
+    if (!any_held) return;
+  }
   opened_.clear();
   for (const auto& [t, first_neighbour] : watched_) {
-    if (normals_[t].dot(normals_[first_neighbour]) < 0.0 && foldedOverAll(t)) open(t, x, w, held_impulse);
+    if (normals_[t].dot(normals_[first_neighbour]) < 0.0 && watched(t) && foldedOverAll(t)) open(t, x, w, held_impulse);
   }
   // Opening one triangle moves vertices of its neighbours, and one linearised projection may leave a sharp fold
   // still past 90 degrees: look again at the opened triangles and their neighbours (each once, with fresh
@@ -135,7 +155,7 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse) {
     }
     opened_.clear();
     for (const int t : active_) {
-      if (foldedOverAll(t)) open(t, x, w, held_impulse);
+      if (watched(t) && foldedOverAll(t)) open(t, x, w, held_impulse);
     }
   }
 }

@@ -253,10 +253,13 @@ void BendingRigidityStage::solve(SolverState& state, const SubstepContext& conte
 }
 
 void FoldStopStage::solve(SolverState& state, const SubstepContext& context) {
-  // With self-collision on, folds are left to it: the stops reopened the folds of a cloth lying on itself and
-  // pushed vertices through the layer below (docs/algorithm.md, "Fold stops").
-  if (context.options->self_collision.enabled) return;
-  stops_.solve(state.positions.data(), state.inverse_masses.data(), state.held_impulse.data());
+  // With self-collision on, the folds away from held vertices are left to it: the stops reopened the folds of
+  // a cloth lying on itself and pushed vertices through the layer below. The rims of pin and grasp patches keep
+  // their stops: there the cloth hanging from the patch flips its rim triangles under it (docs/algorithm.md,
+  // "Fold stops").
+  stops_.solve(state.positions.data(), state.inverse_masses.data(), state.held_impulse.data(),
+               context.options->self_collision.enabled ? FoldStops::Scope::kBesideHeldVertices
+                                                       : FoldStops::Scope::kEverywhere);
 }
 
 // --- strain triangles --------------------------------------------------------------------------------------

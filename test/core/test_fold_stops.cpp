@@ -135,5 +135,30 @@ TEST(FoldStops, AClothFallingFromACornerFlipsNoTriangleAtAnyStep) {
   }
 }
 
+// The same fall at the default options, self-collision on: the stops then watch only the triangles beside held
+// vertices (folds elsewhere are self-collision's), which is where the two flips of a 25 x 25 fall were, at the
+// pin patch's rim (steps 33-90 with the stops off under self-collision). The run is 3 s, as hang_corner's.
+TEST(FoldStops, WithSelfCollisionThePinPatchRimDoesNotFlip) {
+  const int n = 25;
+  GridSpec grid;
+  grid.nx = grid.ny = n;
+  grid.origin = Vec3(0, 0, 1);
+  const ClothMesh mesh = makeGridMesh(grid);
+  SolverOptions options;
+  ASSERT_TRUE(options.self_collision.enabled);
+  ClothSolver solver(mesh, options);
+  solver.pin(0);
+  int worst = 0, worst_step = -1;
+  for (int step = 0; step < 180; ++step) {
+    const int degenerate = solver.step(1.0 / 60.0).degenerate_triangles;
+    if (degenerate > worst) {
+      worst = degenerate;
+      worst_step = step;
+    }
+  }
+  EXPECT_EQ(worst, 0) << worst << " flipped or collapsed triangles at step " << worst_step;
+  EXPECT_LT(solver.positions()[n * n - 1].z(), 1.0 - 0.5);
+}
+
 }  // namespace
 }  // namespace sbd_cloth

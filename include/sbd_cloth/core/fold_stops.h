@@ -17,6 +17,9 @@
 // fold of the cloth in half folds a triangle over one of its neighbours (two on a zig-zag line), never over
 // all three, so none of these is touched; below the threshold the stops cost one normal and about one dot
 // product per triangle (hang_corner 100 x 100: about 5 % of the step).
+// With self-collision on, the stops watch only the triangles with a corner on or beside a held vertex
+// (Scope::kBesideHeldVertices): everywhere else they reopened the folds of a cloth lying on itself and pushed
+// vertices through the layer below, while the rim of a pin or grasp patch is where a hanging cloth flips.
 #pragma once
 
 #include <sbd_cloth/core/bending.h>
@@ -52,10 +55,14 @@ class FoldStops {
   /// Triangles with a stop.
   std::size_t size() const { return watched_.size(); }
 
-  /// Opens the least folded hinge of every triangle folded past kMaxFold over all its neighbours to
+  /// Which triangles the stops watch: all, or only those with a corner on or beside a held vertex (a corner
+  /// of a triangle that has a held corner: the rim of a pin or grasp patch).
+  enum class Scope { kEverywhere, kBesideHeldVertices };
+
+  /// Opens the least folded hinge of every watched triangle folded past kMaxFold over all its neighbours to
   /// kOpenedFold (one projection), then looks again at the opened triangles and their neighbours, up to
   /// kMaxPasses passes in all; held vertices (w = 0) stay and get the impulse grad C * dlambda in held_impulse.
-  void solve(Vec3* x, const double* inverse_masses, Vec3* held_impulse);
+  void solve(Vec3* x, const double* inverse_masses, Vec3* held_impulse, Scope scope = Scope::kEverywhere);
 
  private:
   /// Whether triangle t has a stop and its normal (normals_) points against every neighbour's.
@@ -70,6 +77,7 @@ class FoldStops {
   std::vector<int> active_;    // scratch: the triangles a pass looks at
   std::vector<int> opened_;    // scratch: the triangles a pass opened
   std::vector<int> last_pass_; // scratch per triangle: the last pass that queued it for the next
+  std::vector<char> beside_held_;  // scratch per vertex (Scope::kBesideHeldVertices): on or beside a held vertex
 };
 
 }  // namespace sbd_cloth
