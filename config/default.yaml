@@ -125,7 +125,8 @@ bending:
   # Default: 1.
   pin_ring: 1
   # Compliance of the spring network, m/N per unit strain, as for material/stretch_compliance (>= 0).
-  # Default: 1e-4 (the membrane's stretch compliance). Live-tunable.
+  # Default: 1e-4 (the former default membrane's; 40 times stiffer than cotton_shirting's, presets leave it).
+  # Live-tunable.
   spring_compliance: 1.0e-4
   # Crossover and loose springs also resist compression (adds bending stiffness; tight springs never do).
   # Default: false.

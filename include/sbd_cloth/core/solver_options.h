@@ -41,8 +41,9 @@ struct BendingOptions {
   int pin_ring = 1;
   /// XPBD compliance of the spring network, m/N per unit strain, as for the stretch compliance: under a
   /// uniform strain the springs store the energy of a membrane of this compliance, at every resolution.
-  /// The default equals the membrane's stretch compliance: the ring springs carry the membrane's own
-  /// stiffness over their longer spans.
+  /// The default is the former default membrane's stretch compliance (10 kN/m). The material presets do not
+  /// set it, so it is 40 times stiffer than cotton_shirting's membrane (4e-3): the springs shorten the load
+  /// path near pins and grasps (the paper's job for them), and the fabric's stretch is the membrane's.
   double spring_compliance = 1e-4;
   /// The crossover springs and the loose k-ring springs also resist compression (bilateral distance
   /// constraints), which adds bending stiffness. Off by default: measured on a 100 x 100 cloth hanging from a
