@@ -95,19 +95,6 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope)
   // test).
   const std::size_t count = triangles_.size();
   if (count == 0) return;
-  const double* p = x[0].data();
-  double* normal = normals_[0].data();
-  for (std::size_t t = 0; t < count; ++t) {
-    const Triangle& tri = triangles_[t];
-    const double* a = p + 3 * static_cast<std::size_t>(tri[0]);
-    const double* b = p + 3 * static_cast<std::size_t>(tri[1]);
-    const double* c = p + 3 * static_cast<std::size_t>(tri[2]);
-    const double u0 = b[0] - a[0], u1 = b[1] - a[1], u2 = b[2] - a[2];
-    const double v0 = c[0] - a[0], v1 = c[1] - a[1], v2 = c[2] - a[2];
-    normal[3 * t] = u1 * v2 - u2 * v1;
-    normal[3 * t + 1] = u2 * v0 - u0 * v2;
-    normal[3 * t + 2] = u0 * v1 - u1 * v0;
-  }
   // Beside held vertices only: the corners of every triangle with a held corner are flagged, and a triangle is
   // watched when one of its corners is. (The vertices beside a held one are exactly those sharing a triangle
   // with it.)
@@ -126,6 +113,19 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope)
       }
     }
     if (!any_held) return;
+  }
+  const double* p = x[0].data();
+  double* normal = normals_[0].data();
+  for (std::size_t t = 0; t < count; ++t) {
+    const Triangle& tri = triangles_[t];
+    const double* a = p + 3 * static_cast<std::size_t>(tri[0]);
+    const double* b = p + 3 * static_cast<std::size_t>(tri[1]);
+    const double* c = p + 3 * static_cast<std::size_t>(tri[2]);
+    const double u0 = b[0] - a[0], u1 = b[1] - a[1], u2 = b[2] - a[2];
+    const double v0 = c[0] - a[0], v1 = c[1] - a[1], v2 = c[2] - a[2];
+    normal[3 * t] = u1 * v2 - u2 * v1;
+    normal[3 * t + 1] = u2 * v0 - u0 * v2;
+    normal[3 * t + 2] = u0 * v1 - u1 * v0;
   }
   opened_.clear();
   for (const auto& [t, first_neighbour] : watched_) {
