@@ -246,7 +246,6 @@ bool solveEdgeEdgeContact(Vec3* const x[4], const Vec3* const previous[4], const
 
 // --- the stage ----------------------------------------------------------------------------------------------
 
-
 double defaultSelfCollisionThickness(double mean_rest_edge_length) { return 0.5 * mean_rest_edge_length; }
 
 SelfCollision::SelfCollision(const std::vector<Triangle>& triangles, const MeshTopology& topology,

@@ -80,9 +80,6 @@ class SelfCollision {
   double thickness() const { return thickness_; }
 
  private:
-  /// A node of the bounding-volume hierarchy over the triangles, built once on the rest shape (median splits
-  /// of the rest centroids) and refitted at every build: its box over the predicted paths and its cone of
-  /// triangle normals. Preorder: a node's children come after it, so a reverse sweep refits bottom-up.
   /// Where a vertex, or a set of them, can be within the current horizon: the box of positions at the query
   /// time (inflated by the slack and half the thickness) and the boxes of each path's two displacement terms
   /// to the horizon's end, u T and a T^2 / 2. Two such sets stay apart when their position boxes are apart by
@@ -115,6 +112,9 @@ class SelfCollision {
              ((other.lo - hi).array() + closing_from_below > 0.0).any();
     }
   };
+  /// A node of the bounding-volume hierarchy over the triangles, built once on the rest shape (median splits
+  /// of the rest centroids) and refitted at every build: its box over the predicted paths and its cone of
+  /// triangle normals. Preorder: a node's children come after it, so a reverse sweep refits bottom-up.
   struct Node {
     int left = -1, right = -1;        // children; -1: a leaf
     int triangle_begin = 0, triangle_end = 0;  // range of ordered_triangles_
