@@ -131,20 +131,27 @@ void SpringStage::buildBatches(const SolverState& state) {
         v[1] = springs[free_springs[i]].b;
         return 2;
       });
-  // Springs no colour was left for (a vertex in more than 256 free springs) join the one-at-a-time list.
-  std::vector<std::size_t> order(free_springs.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return static_cast<unsigned>(colour[a]) < static_cast<unsigned>(colour[b]);
-  });
-  // Exactly as many batches as needed, in fresh storage: no growth by doubling (at 250 x 250 that transient
-  // was tens of MB of peak memory).
+  // The springs ordered by colour, each colour in spring order: a counting sort over the 256 colours (a
+  // comparison sort here was the larger part of the re-colouring after every grasp and release). Springs no
+  // colour was left for (a vertex in more than 256 free springs) come last and join the one-at-a-time list.
   std::vector<std::size_t> per_colour(257, 0);
   for (const int c : colour) ++per_colour[c < 0 ? 256 : c];
+  std::vector<std::size_t> order(free_springs.size());
+  {
+    std::vector<std::size_t> next(257, 0);
+    for (int c = 1; c <= 256; ++c) next[c] = next[c - 1] + per_colour[c - 1];
+    for (std::size_t i = 0; i < colour.size(); ++i) order[next[colour[i] < 0 ? 256 : colour[i]]++] = i;
+  }
+  // Exactly as many batches as needed: no growth by doubling (at 250 x 250 that transient was tens of MB of
+  // peak memory). The storage of the last build is kept when it is large enough, so that a grasp or a release
+  // does not fault in fresh pages.
   std::size_t batch_count = 0;
   for (int c = 0; c < 256; ++c) batch_count += (per_colour[c] + kernel::kLanes - 1) / kernel::kLanes;
-  std::vector<SpringBatch>().swap(batches_);
-  batches_.reserve(batch_count);
+  batches_.clear();
+  if (batches_.capacity() < batch_count) {
+    std::vector<SpringBatch>().swap(batches_);
+    batches_.reserve(batch_count);
+  }
   colour_begin_.clear();
   int current = -1;
   const DistanceSpring* members[kernel::kLanes];
@@ -170,7 +177,6 @@ void SpringStage::buildBatches(const SolverState& state) {
   flush();
   colour_begin_.push_back(batches_.size());
   std::sort(held_springs_.begin(), held_springs_.end());
-  std::vector<SpringBatchLambda>().swap(lambda_);
   lambda_.assign(batches_.size(), SpringBatchLambda{});
   held_lambda_.assign(held_springs_.size(), 0.0);
   batches_valid_ = true;
