@@ -38,14 +38,13 @@ void appendRing(KRingSearch& search, VertexIndex v, const RingRange& range, std:
   std::set_difference(outer.begin(), outer.end(), inner.begin(), inner.end(), std::back_inserter(*out));
 }
 
-/// The LOD hierarchy beyond the tight level: rings 2 k_t, 4 k_t, 8 k_t, ... while the mesh reaches them.
+/// The LOD hierarchy beyond the tight level: rings 2 k_t, 4 k_t, 8 k_t, ... while the mesh reaches them. One
+/// search for all of them: a search per ring went over the whole mesh for each of the outer ones, and made a
+/// grasp at 100 x 100 cost about a millisecond.
 void appendFarRings(KRingSearch& search, VertexIndex v, const BendingLevels& levels,
                     std::vector<VertexIndex>* out) {
-  for (int k = 2 * levels.tight; k < (1 << 20); k *= 2) {
-    const std::vector<VertexIndex>& ring = search.exactRing(v, k);
-    if (ring.empty()) break;
-    out->insert(out->end(), ring.begin(), ring.end());
-  }
+  const std::vector<VertexIndex>& rings = search.doublingRings(v, 2 * levels.tight);
+  out->insert(out->end(), rings.begin(), rings.end());
 }
 
 double cotangent(const Vec3& a, const Vec3& b) {

@@ -118,6 +118,24 @@ const std::vector<VertexIndex>& KRingSearch::exactRing(VertexIndex center, int k
   return result_;
 }
 
+const std::vector<VertexIndex>& KRingSearch::doublingRings(VertexIndex center, int first) {
+  search(center, -1);
+  result_.clear();
+  // visited_ is in order of non-decreasing distance, so each ring is one contiguous run of it.
+  auto ring_begin = visited_.begin();
+  for (int k = first; k > 0 && k < (1 << 20); k *= 2) {
+    ring_begin = std::find_if(ring_begin, visited_.end(), [&](VertexIndex v) { return distance_[v] >= k; });
+    if (ring_begin == visited_.end() || distance_[*ring_begin] != k) break;
+    const auto ring_end =
+        std::find_if(ring_begin, visited_.end(), [&](VertexIndex v) { return distance_[v] != k; });
+    const std::size_t size = result_.size();
+    result_.insert(result_.end(), ring_begin, ring_end);
+    std::sort(result_.begin() + static_cast<std::ptrdiff_t>(size), result_.end());
+    ring_begin = ring_end;
+  }
+  return result_;
+}
+
 const std::vector<VertexIndex>& KRingSearch::ringsWithin(VertexIndex center, int k) {
   search(center, k);
   result_.assign(visited_.begin() + 1, visited_.end());

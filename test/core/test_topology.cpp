@@ -77,5 +77,28 @@ TEST_F(GridTopology, KRingSizes) {
   EXPECT_FALSE(std::binary_search(first.begin(), first.end(), at(5, 5)));
 }
 
+TEST_F(GridTopology, DoublingRingsAreTheExactRingsAtDoublingDistances) {
+  KRingSearch search(topology_);
+  // From the corner of the 9 x 9 grid the farthest vertex is 8 rings away: rings 1, 2, 4 and 8 exist, 16 not.
+  std::vector<VertexIndex> expected;
+  for (int k : {1, 2, 4, 8}) {
+    const std::vector<VertexIndex>& ring = search.exactRing(at(0, 0), k);
+    ASSERT_FALSE(ring.empty()) << "k = " << k;
+    expected.insert(expected.end(), ring.begin(), ring.end());
+  }
+  EXPECT_EQ(search.doublingRings(at(0, 0), 1), expected);
+  // From the centre rings 3 and 6 exist (4 is the border), 12 not; an odd centre's rings are not Chebyshev.
+  for (VertexIndex centre : {at(4, 4), at(3, 4)}) {
+    expected.clear();
+    for (int k = 3; !search.exactRing(centre, k).empty(); k *= 2) {
+      const std::vector<VertexIndex>& ring = search.exactRing(centre, k);
+      expected.insert(expected.end(), ring.begin(), ring.end());
+    }
+    EXPECT_EQ(search.doublingRings(centre, 3), expected) << "centre " << centre;
+  }
+  EXPECT_EQ(search.doublingRings(at(4, 4), 3).size(), 24u);  // ring 3 only: 8 * 3
+  EXPECT_TRUE(search.doublingRings(at(4, 4), 5).empty());    // beyond the border
+}
+
 }  // namespace
 }  // namespace sbd_cloth

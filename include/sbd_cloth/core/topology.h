@@ -75,9 +75,13 @@ class KRingSearch {
   const std::vector<VertexIndex>& exactRing(VertexIndex center, int k);
   /// Vertices at graph distance 1..k from `center` (the center itself excluded), ascending.
   const std::vector<VertexIndex>& ringsWithin(VertexIndex center, int k);
+  /// The rings at distance first, 2 first, 4 first, ... (first >= 1) while the mesh reaches them, each
+  /// ascending, one after the other: what exactRing() gives for each, from one search instead of one per ring.
+  const std::vector<VertexIndex>& doublingRings(VertexIndex center, int first);
 
  private:
-  /// BFS to depth k; leaves every reached vertex with its distance in distance_ and in visited_ order.
+  /// BFS to depth k (k < 0: no limit); leaves every reached vertex with its distance in distance_ and in
+  /// visited_ order.
   void search(VertexIndex center, int k);
 
   const MeshTopology& topology_;
