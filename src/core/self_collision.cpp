@@ -390,6 +390,27 @@ void SelfCollision::buildHierarchy() {
     node.vertex_end = static_cast<int>(owned_vertices_.size());
     node.edge_end = static_cast<int>(owned_edges_.size());
   }
+  ordered_triangle_vertices_.resize(count);
+  for (std::size_t k = 0; k < count; ++k) ordered_triangle_vertices_[k] = triangles_[ordered_triangles_[k]];
+  owned_edge_vertices_.resize(owned_edges_.size());
+  for (std::size_t i = 0; i < owned_edges_.size(); ++i) owned_edge_vertices_[i] = edges_[owned_edges_[i]];
+  // Each leaf's vertices once, in the order its triangles first name them: its box when none is torn.
+  leaf_vertex_offsets_.assign(1, 0);
+  leaf_vertices_.clear();
+  std::vector<char> in_leaf(rest_positions_.size(), 0);
+  for (const Node& node : nodes_) {
+    const std::size_t first = leaf_vertices_.size();
+    if (node.left < 0) {
+      for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
+        for (VertexIndex v : ordered_triangle_vertices_[k]) {
+          if (!in_leaf[v]) leaf_vertices_.push_back(v);
+          in_leaf[v] = 1;
+        }
+      }
+    }
+    for (std::size_t j = first; j < leaf_vertices_.size(); ++j) in_leaf[leaf_vertices_[j]] = 0;
+    leaf_vertex_offsets_.push_back(static_cast<int>(leaf_vertices_.size()));
+  }
 
   // Connectivity of each node's triangles (union-find over shared vertices), and each triangle's tilt bound.
   std::vector<int> parent(count), first_triangle_of_vertex(rest_positions_.size(), -1);
@@ -465,24 +486,31 @@ int SelfCollision::buildNode(int begin, int end, const std::vector<Vec3>& centro
   return index;
 }
 
-// Each triangle's smallest rest altitude, over which the slacks of its vertices tilt its normal (refit()).
+// Each triangle's tilt bound and torn limit, in hierarchy order. The tilt: how far the slacks of its vertices
+// can turn its normal; relative to the opposite edge a vertex is at most two slacks off, over the triangle's
+// smallest rest altitude. Every vertex's slack is kSlackFloor thicknesses (findCandidates()), so the bound
+// changes only with the thickness.
 void SelfCollision::updateTilts() {
-  triangle_altitude_.resize(triangles_.size());
-  triangle_rest_longest_.resize(triangles_.size());
   torn_.assign(triangles_.size(), 0);
   edge_torn_.assign(edges_.size(), 0);
-  edge_torn_limit2_.resize(edges_.size());
-  for (std::size_t e = 0; e < edges_.size(); ++e) {
-    const double limit = kTornStretch * (rest_positions_[edges_[e].a] - rest_positions_[edges_[e].b]).norm();
-    edge_torn_limit2_[e] = limit * limit;
+  owned_edge_limit2_.resize(owned_edges_.size());
+  for (std::size_t i = 0; i < owned_edges_.size(); ++i) {
+    const Edge& e = owned_edge_vertices_[i];
+    const double limit = kTornStretch * (rest_positions_[e.a] - rest_positions_[e.b]).norm();
+    owned_edge_limit2_[i] = limit * limit;
   }
-  for (std::size_t t = 0; t < triangles_.size(); ++t) {
-    const Vec3 &a = rest_positions_[triangles_[t][0]], &b = rest_positions_[triangles_[t][1]],
-               &c = rest_positions_[triangles_[t][2]];
+  const double off = 2.0 * (kSlackFloor * thickness_);
+  ordered_torn_limit2_.resize(ordered_triangle_vertices_.size());
+  ordered_tilt_.resize(ordered_triangle_vertices_.size());
+  for (std::size_t k = 0; k < ordered_triangle_vertices_.size(); ++k) {
+    const Triangle& tri = ordered_triangle_vertices_[k];
+    const Vec3 &a = rest_positions_[tri[0]], &b = rest_positions_[tri[1]], &c = rest_positions_[tri[2]];
     const double twice_area = (b - a).cross(c - a).norm();
     const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
-    triangle_altitude_[t] = longest > 0.0 ? twice_area / longest : 0.0;
-    triangle_rest_longest_[t] = longest;
+    const double altitude = longest > 0.0 ? twice_area / longest : 0.0;
+    const double limit = kTornStretch * longest;
+    ordered_torn_limit2_[k] = limit * limit;
+    ordered_tilt_[k] = off < altitude ? std::asin(off / altitude) : M_PI;
   }
 }
 
@@ -730,26 +758,37 @@ void SelfCollision::refit() {
     // The leaf's box holds its owned vertices and the triangles and edges that are not torn: a triangle
     // stretched to kTornStretch times its rest size (grasps that jump apart) would make every box that holds it
     // huge. Its owned vertices and edges belong to its triangles, so only a torn triangle leaves some to add.
+    bool torn[kLeafTriangles];
     bool any_torn = false;
     for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
-      const int t = ordered_triangles_[k];
-      const Triangle& tri = triangles_[t];
+      const Triangle& tri = ordered_triangle_vertices_[k];
       const Vec3 &a = query_positions_[tri[0]], &b = query_positions_[tri[1]], &c = query_positions_[tri[2]];
-      const double limit = kTornStretch * triangle_rest_longest_[t];
-      torn_[t] = (b - a).squaredNorm() > limit * limit || (c - b).squaredNorm() > limit * limit ||
-                 (a - c).squaredNorm() > limit * limit;
-      any_torn = any_torn || torn_[t];
-      for (VertexIndex v : tri) {
-        if (local_ && is_left_[v]) node.dirty = true;
-        if (!torn_[t]) node.motion.add(vertex_motion_[v]);
+      const double limit2 = ordered_torn_limit2_[k];
+      const bool is_torn =
+          (b - a).squaredNorm() > limit2 || (c - b).squaredNorm() > limit2 || (a - c).squaredNorm() > limit2;
+      torn[k - node.triangle_begin] = is_torn;
+      torn_[ordered_triangles_[k]] = is_torn;
+      any_torn = any_torn || is_torn;
+    }
+    const auto leaf_begin = leaf_vertices_.begin() + leaf_vertex_offsets_[index];
+    const auto leaf_end = leaf_vertices_.begin() + leaf_vertex_offsets_[index + 1];
+    for (auto v = leaf_begin; v != leaf_end; ++v) {
+      if (local_ && is_left_[*v]) node.dirty = true;
+      if (!any_torn) node.motion.add(vertex_motion_[*v]);
+    }
+    if (any_torn) {
+      for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
+        if (torn[k - node.triangle_begin]) continue;
+        for (VertexIndex v : ordered_triangle_vertices_[k]) node.motion.add(vertex_motion_[v]);
       }
     }
     for (int i = node.edge_begin; i < node.edge_end; ++i) {
-      const int e = owned_edges_[i];
-      const Edge& edge = edges_[e];
+      const Edge& edge = owned_edge_vertices_[i];
       // Each edge is owned by one leaf, so every refit sets every edge's flag (read by emitEdgeEdge()).
-      edge_torn_[e] = (query_positions_[edge.a] - query_positions_[edge.b]).squaredNorm() > edge_torn_limit2_[e];
-      if (any_torn && !edge_torn_[e]) {
+      const bool is_torn =
+          (query_positions_[edge.a] - query_positions_[edge.b]).squaredNorm() > owned_edge_limit2_[i];
+      edge_torn_[owned_edges_[i]] = is_torn;
+      if (any_torn && !is_torn) {
         node.motion.add(vertex_motion_[edge.a]);
         node.motion.add(vertex_motion_[edge.b]);
       }
@@ -764,16 +803,12 @@ void SelfCollision::refit() {
     Vec3 sum = Vec3::Zero();
     bool degenerate = false;
     for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
-      const int t = ordered_triangles_[k];
-      const Triangle& tri = triangles_[t];
-      if (torn_[t]) {
+      const Triangle& tri = ordered_triangle_vertices_[k];
+      if (torn[k - node.triangle_begin]) {
         degenerate = true;  // a torn patch is not flat
         continue;
       }
-      // How far the slacks can tilt the normal: relative to the opposite edge, a vertex is at most two
-      // slacks off, over the triangle's smallest altitude.
-      const double off = 2.0 * std::max({slack_[tri[0]], slack_[tri[1]], slack_[tri[2]]});
-      tilt = std::max(tilt, off < triangle_altitude_[t] ? std::asin(off / triangle_altitude_[t]) : M_PI);
+      tilt = std::max(tilt, ordered_tilt_[k]);
       const Vec3 &a = query_positions_[tri[0]], &b = query_positions_[tri[1]], &c = query_positions_[tri[2]];
       const Vec3 now = (b - a).cross(c - a);
       const Vec3 later = (end_positions_[tri[1]] - end_positions_[tri[0]])

@@ -227,11 +227,16 @@ class SelfCollision {
   std::vector<Node> nodes_;
   std::vector<int> ordered_triangles_, owned_vertices_, owned_edges_;
   std::vector<int> adjacent_leaf_offsets_, adjacent_leaves_;  // CSR over nodes: leaves sharing a vertex
-  std::vector<double> triangle_altitude_;  // m: each triangle's smallest rest altitude
-  std::vector<double> triangle_rest_longest_;  // m: each triangle's longest rest edge
   std::vector<char> torn_;                 // per triangle: stretched past kTornStretch at the last refit
   std::vector<char> edge_torn_;            // per edge: the same
-  std::vector<double> edge_torn_limit2_;   // per edge, m^2: (kTornStretch x its rest length)^2
+  // What a refit reads, in hierarchy order (k of ordered_triangles_, i of owned_edges_) rather than through the
+  // triangle and edge indices: the refit's time was in those scattered loads.
+  std::vector<Triangle> ordered_triangle_vertices_;  // triangles_[ordered_triangles_[k]]
+  std::vector<double> ordered_torn_limit2_;          // m^2: (kTornStretch x the longest rest edge)^2
+  std::vector<double> ordered_tilt_;                 // rad: how far the slacks can tilt the normal (refit())
+  std::vector<Edge> owned_edge_vertices_;            // edges_[owned_edges_[i]]
+  std::vector<double> owned_edge_limit2_;            // m^2: (kTornStretch x its rest length)^2
+  std::vector<int> leaf_vertex_offsets_, leaf_vertices_;  // CSR over nodes: each leaf's triangles' vertices
 
   // Candidate pairs, and the predicted paths the vertices must stay near for them to remain complete:
   // x(tau) = origin + velocity (tau - origin_time) + acceleration (tau - origin_time)^2 / 2.
