@@ -97,26 +97,37 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope)
   if (count == 0) return;
   // Beside held vertices only: the corners of every triangle with a held corner are flagged, and a triangle is
   // watched when one of its corners is. (The vertices beside a held one are exactly those sharing a triangle
-  // with it.)
+  // with it.) The flags change only when a vertex is held or released (heldChanged()).
   const bool everywhere = scope == Scope::kEverywhere;
   auto watched = [&](int t) {
     const Triangle& tri = triangles_[t];
     return everywhere || beside_held_[tri[0]] || beside_held_[tri[1]] || beside_held_[tri[2]];
   };
-  if (!everywhere) {
-    bool any_held = false;
+  if (!everywhere && !beside_held_valid_) {
     beside_held_.assign(beside_held_.size(), 0);
     for (const Triangle& tri : triangles_) {
       if (w[tri[0]] == 0.0 || w[tri[1]] == 0.0 || w[tri[2]] == 0.0) {
         for (const VertexIndex v : tri) beside_held_[v] = 1;
-        any_held = true;
       }
     }
-    if (!any_held) return;
+    beside_watched_.clear();
+    beside_normals_.clear();
+    for (const auto& entry : watched_) {
+      const int t = entry[0];
+      if (!watched(t)) continue;
+      beside_watched_.push_back(entry);
+      beside_normals_.push_back(t);
+      beside_normals_.insert(beside_normals_.end(), stops_[t].neighbours.begin(),
+                             stops_[t].neighbours.begin() + stops_[t].hinge_count);
+    }
+    std::sort(beside_normals_.begin(), beside_normals_.end());
+    beside_normals_.erase(std::unique(beside_normals_.begin(), beside_normals_.end()), beside_normals_.end());
+    beside_held_valid_ = true;
   }
+  if (!everywhere && beside_watched_.empty()) return;
   const double* p = x[0].data();
   double* normal = normals_[0].data();
-  for (std::size_t t = 0; t < count; ++t) {
+  auto computeNormal = [&](std::size_t t) {
     const Triangle& tri = triangles_[t];
     const double* a = p + 3 * static_cast<std::size_t>(tri[0]);
     const double* b = p + 3 * static_cast<std::size_t>(tri[1]);
@@ -126,9 +137,14 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope)
     normal[3 * t] = u1 * v2 - u2 * v1;
     normal[3 * t + 1] = u2 * v0 - u0 * v2;
     normal[3 * t + 2] = u0 * v1 - u1 * v0;
+  };
+  if (everywhere) {
+    for (std::size_t t = 0; t < count; ++t) computeNormal(t);
+  } else {
+    for (const int t : beside_normals_) computeNormal(static_cast<std::size_t>(t));
   }
   opened_.clear();
-  for (const auto& [t, first_neighbour] : watched_) {
+  for (const auto& [t, first_neighbour] : everywhere ? watched_ : beside_watched_) {
     if (normals_[t].dot(normals_[first_neighbour]) < 0.0 && watched(t) && foldedOverAll(t)) open(t, x, w, held_impulse);
   }
   // Opening one triangle moves vertices of its neighbours, and one linearised projection may leave a sharp fold

@@ -109,6 +109,7 @@ class FoldStopStage : public ConstraintStage {
   const char* name() const override { return "fold stops"; }
   StagePhase phase() const override { return StagePhase::kAfterIterations; }
   std::size_t constraintCount() const override { return stops_.size(); }
+  void heldChanged(VertexIndex /*v*/, bool /*held*/) override { stops_.heldChanged(); }
   void solve(SolverState& state, const SubstepContext& context) override;
 
  private:

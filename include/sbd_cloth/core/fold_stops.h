@@ -63,6 +63,9 @@ class FoldStops {
   /// kOpenedFold (one projection), then looks again at the opened triangles and their neighbours, up to
   /// kMaxPasses passes in all; held vertices (w = 0) stay and get the impulse grad C * dlambda in held_impulse.
   void solve(Vec3* x, const double* inverse_masses, Vec3* held_impulse, Scope scope = Scope::kEverywhere);
+  /// A vertex was held or released (its inverse mass changed): Scope::kBesideHeldVertices finds the triangles
+  /// it watches again at the next solve(). Until then it keeps those of the last one.
+  void heldChanged() { beside_held_valid_ = false; }
 
  private:
   /// Whether triangle t has a stop and its normal (normals_) points against every neighbour's.
@@ -77,7 +80,13 @@ class FoldStops {
   std::vector<int> active_;    // scratch: the triangles a pass looks at
   std::vector<int> opened_;    // scratch: the triangles a pass opened
   std::vector<int> last_pass_; // scratch per triangle: the last pass that queued it for the next
-  std::vector<char> beside_held_;  // scratch per vertex (Scope::kBesideHeldVertices): on or beside a held vertex
+  // Scope::kBesideHeldVertices, found again after heldChanged(): per vertex, on or beside a held vertex; the
+  // entries of watched_ with such a corner; and the triangles whose normals their first test needs (they and
+  // their neighbours), so that a substep computes a few dozen normals instead of every triangle's.
+  std::vector<char> beside_held_;
+  std::vector<std::array<int, 2>> beside_watched_;
+  std::vector<int> beside_normals_;
+  bool beside_held_valid_ = false;
 };
 
 }  // namespace sbd_cloth
