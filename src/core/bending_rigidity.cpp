@@ -241,12 +241,7 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
     // projections this replaces became hard constraints beyond it, G r stiff, at 3-7 times the cost: measured
     // on the 64 x 64 soak cloth at 30 Hz.)
     const double h2g = h * h * rigidity;
-    for (std::size_t v = 0; v + 1 < matrix_offsets_.size(); ++v) {
-      if (matrix_offsets_[v] == matrix_offsets_[v + 1]) continue;
-      Vec3 kx = Vec3::Zero();
-      for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) {
-        kx += matrix_values_[e] * x_start[matrix_columns_[e]];
-      }
+    auto apply = [&](std::size_t v, const Vec3& kx) {
       const Vec3 correction = -h2g * kx;  // h^2 times the elastic force on v
       if (w[v] == 0.0) {
         // The holder's reaction, divided like the free vertices' moves around it (by the largest r_j of its
@@ -260,6 +255,33 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
       } else {
         x[v] += (w[v] / std::max(1.0, h2g * w[v] * row_sums_[v])) * correction;
       }
+    };
+    // Two rows at a time: each row's sum is one chain of dependent additions, so interleaving two independent
+    // chains about halves the time (the sums, and so the results, are the same to the bit: each row is still
+    // summed in its own order, and a row reads x_start only, never the x another row writes).
+    const std::size_t rows = matrix_offsets_.size() - 1;
+    const double* values = matrix_values_.data();
+    const VertexIndex* columns = matrix_columns_.data();
+    std::size_t v = 0;
+    for (; v + 1 < rows; v += 2) {
+      const std::uint32_t a_begin = matrix_offsets_[v], a_end = matrix_offsets_[v + 1];
+      const std::uint32_t b_begin = a_end, b_end = matrix_offsets_[v + 2];
+      const std::uint32_t common = std::min(a_end - a_begin, b_end - b_begin);
+      Vec3 kx_a = Vec3::Zero(), kx_b = Vec3::Zero();
+      for (std::uint32_t i = 0; i < common; ++i) {
+        kx_a += values[a_begin + i] * x_start[columns[a_begin + i]];
+        kx_b += values[b_begin + i] * x_start[columns[b_begin + i]];
+      }
+      for (std::uint32_t e = a_begin + common; e < a_end; ++e) kx_a += values[e] * x_start[columns[e]];
+      for (std::uint32_t e = b_begin + common; e < b_end; ++e) kx_b += values[e] * x_start[columns[e]];
+      if (a_end > a_begin) apply(v, kx_a);
+      if (b_end > b_begin) apply(v + 1, kx_b);
+    }
+    for (; v < rows; ++v) {
+      if (matrix_offsets_[v] == matrix_offsets_[v + 1]) continue;
+      Vec3 kx = Vec3::Zero();
+      for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) kx += values[e] * x_start[columns[e]];
+      apply(v, kx);
     }
     return;
   }
