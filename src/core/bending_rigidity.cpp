@@ -262,26 +262,23 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
     const std::size_t rows = matrix_offsets_.size() - 1;
     const double* values = matrix_values_.data();
     const VertexIndex* columns = matrix_columns_.data();
-    std::size_t v = 0;
-    for (; v + 1 < rows; v += 2) {
+    auto addTerms = [&](Vec3* kx, std::uint32_t begin, std::uint32_t end) {
+      for (std::uint32_t e = begin; e < end; ++e) *kx += values[e] * x_start[columns[e]];
+    };
+    for (std::size_t v = 0; v < rows; v += 2) {
+      // The last row alone when their number is odd (an empty second row).
       const std::uint32_t a_begin = matrix_offsets_[v], a_end = matrix_offsets_[v + 1];
-      const std::uint32_t b_begin = a_end, b_end = matrix_offsets_[v + 2];
+      const std::uint32_t b_begin = a_end, b_end = v + 1 < rows ? matrix_offsets_[v + 2] : a_end;
       const std::uint32_t common = std::min(a_end - a_begin, b_end - b_begin);
       Vec3 kx_a = Vec3::Zero(), kx_b = Vec3::Zero();
       for (std::uint32_t i = 0; i < common; ++i) {
         kx_a += values[a_begin + i] * x_start[columns[a_begin + i]];
         kx_b += values[b_begin + i] * x_start[columns[b_begin + i]];
       }
-      for (std::uint32_t e = a_begin + common; e < a_end; ++e) kx_a += values[e] * x_start[columns[e]];
-      for (std::uint32_t e = b_begin + common; e < b_end; ++e) kx_b += values[e] * x_start[columns[e]];
+      addTerms(&kx_a, a_begin + common, a_end);
+      addTerms(&kx_b, b_begin + common, b_end);
       if (a_end > a_begin) apply(v, kx_a);
       if (b_end > b_begin) apply(v + 1, kx_b);
-    }
-    for (; v < rows; ++v) {
-      if (matrix_offsets_[v] == matrix_offsets_[v + 1]) continue;
-      Vec3 kx = Vec3::Zero();
-      for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) kx += values[e] * x_start[columns[e]];
-      apply(v, kx);
     }
     return;
   }

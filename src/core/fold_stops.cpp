@@ -144,8 +144,9 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope)
     for (const int t : beside_normals_) computeNormal(static_cast<std::size_t>(t));
   }
   opened_.clear();
+  // (Every entry of beside_watched_ is watched, so the first test needs no watched() check.)
   for (const auto& [t, first_neighbour] : everywhere ? watched_ : beside_watched_) {
-    if (normals_[t].dot(normals_[first_neighbour]) < 0.0 && watched(t) && foldedOverAll(t)) open(t, x, w, held_impulse);
+    if (normals_[t].dot(normals_[first_neighbour]) < 0.0 && foldedOverAll(t)) open(t, x, w, held_impulse);
   }
   // Opening one triangle moves vertices of its neighbours, and one linearised projection may leave a sharp fold
   // still past 90 degrees: look again at the opened triangles and their neighbours (each once, with fresh
