@@ -158,20 +158,26 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
     stencil_.insert(stencil_.end(), stencil.begin(), stencil.end());
     coefficient_.insert(coefficient_.end(), row_coefficients.begin(), row_coefficients.end());
     elements_.push_back(element);
+    corners_.push_back({t[0], t[1], t[2]});
   }
+  weight_.assign(elements_.size(), 1.0);
   // Assemble K = sum over rows of scale^2 a a^T, in CSR with each row's columns ascending. The pattern first:
   // row v holds every vertex that shares an element's stencil with v (from the elements of each vertex, with a
   // per-vertex mark instead of a set). Then each entry sums its terms in element, row, i, j order. (A map per
   // row, as before, gave the same matrix bit for bit and took most of the start-up at 250 x 250: 2.3 million
   // nodes, about 4 s here.)
   const std::size_t n = mesh.vertexCount();
-  std::vector<std::uint32_t> element_offsets(n + 1, 0), elements_of;
+  held_.assign(n, 0);
+  std::vector<std::uint32_t>& element_offsets = element_offsets_;
+  std::vector<std::uint32_t>& elements_of = elements_of_;
+  element_offsets.assign(n + 1, 0);
   for (const RigidityElement& element : elements_) {
     for (std::uint32_t i = 0; i < element.vertex_count; ++i) ++element_offsets[stencil_[element.first_vertex + i] + 1];
   }
   for (std::size_t v = 0; v < n; ++v) element_offsets[v + 1] += element_offsets[v];
   elements_of.resize(element_offsets[n]);
   {
+    // Each vertex's elements in ascending order, which assembleRow() relies on.
     std::vector<std::uint32_t> fill(element_offsets.begin(), element_offsets.end() - 1);
     for (std::uint32_t e = 0; e < elements_.size(); ++e) {
       const RigidityElement& element = elements_[e];
@@ -219,6 +225,54 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
   for (std::size_t v = 0; v < n; ++v) {
     for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) row_sums_[v] += std::abs(matrix_values_[e]);
   }
+}
+
+// The constructor sums the matrix element by element (one pass over the elements, each entry's CSR index
+// found once per element); a row summed here adds the same terms in the same order (element, then row k), so
+// an element back at weight 1 gives the constructor's values to the bit.
+void BendingRigidity::assembleRow(VertexIndex v) {
+  const auto row_begin = matrix_columns_.begin() + matrix_offsets_[v];
+  const auto row_end = matrix_columns_.begin() + matrix_offsets_[v + 1];
+  double* values = matrix_values_.data();
+  for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) values[e] = 0.0;
+  for (std::uint32_t k = element_offsets_[v]; k < element_offsets_[v + 1]; ++k) {
+    const std::uint32_t e = elements_of_[k];
+    const RigidityElement& element = elements_[e];
+    const VertexIndex* stencil = stencil_.data() + element.first_vertex;
+    const std::uint32_t m = element.vertex_count;
+    const std::uint32_t i = static_cast<std::uint32_t>(std::find(stencil, stencil + m, v) - stencil);
+    for (std::uint32_t row = 0; row < element.row_count; ++row) {
+      double s2 = scale_[element.first_row + row] * scale_[element.first_row + row];
+      if (weight_[e] != 1.0) s2 *= weight_[e];
+      const double* a = coefficient_.data() + element.first_coefficient + row * m;
+      for (std::uint32_t j = 0; j < m; ++j) {
+        values[std::lower_bound(row_begin, row_end, stencil[j]) - matrix_columns_.begin()] += s2 * a[i] * a[j];
+      }
+    }
+  }
+  row_sums_[v] = 0.0;
+  for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) row_sums_[v] += std::abs(values[e]);
+}
+
+void BendingRigidity::setHeld(VertexIndex v, bool held) {
+  if (static_cast<std::size_t>(v) >= held_.size() || (held_[v] != 0) == held) return;
+  held_[v] = held ? 1 : 0;
+  std::vector<VertexIndex> rows;
+  for (std::uint32_t k = element_offsets_[v]; k < element_offsets_[v + 1]; ++k) {
+    const std::uint32_t e = elements_of_[k];
+    const std::array<VertexIndex, 3>& corners = corners_[e];
+    if (corners[0] != v && corners[1] != v && corners[2] != v) continue;
+    const bool inside = held_[corners[0]] && held_[corners[1]] && held_[corners[2]];
+    const double weight = inside ? kHeldElementWeight : 1.0;
+    if (weight == weight_[e]) continue;
+    weight_[e] = weight;
+    const RigidityElement& element = elements_[e];
+    rows.insert(rows.end(), stencil_.begin() + element.first_vertex,
+                stencil_.begin() + element.first_vertex + element.vertex_count);
+  }
+  std::sort(rows.begin(), rows.end());
+  rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+  for (VertexIndex row : rows) assembleRow(row);
 }
 
 // XPBD (Macklin, Mueller, Chentanez 2016, eq. 18) on each linear vector constraint C_k = scale_k sum_i a_i x_i;
@@ -282,10 +336,12 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
     }
     return;
   }
-  for (const RigidityElement& element : elements_) {
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    const RigidityElement& element = elements_[e];
     const VertexIndex* stencil = stencil_.data() + element.first_vertex;
+    const double weight_scale = std::sqrt(weight_[e]);
     for (std::uint32_t k = 0; k < element.row_count; ++k) {
-      const double s = scale_[element.first_row + k];
+      const double s = scale_[element.first_row + k] * weight_scale;
       const double* a = coefficient_.data() + element.first_coefficient + k * element.vertex_count;
       Vec3 c = Vec3::Zero();
       double denominator = 0.0;
@@ -314,12 +370,13 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
 
 double BendingRigidity::energy(const std::vector<Vec3>& x, double rigidity) const {
   double total = 0.0;
-  for (const RigidityElement& element : elements_) {
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    const RigidityElement& element = elements_[e];
     for (std::uint32_t k = 0; k < element.row_count; ++k) {
       const double* a = coefficient_.data() + element.first_coefficient + k * element.vertex_count;
       Vec3 c = Vec3::Zero();
       for (std::uint32_t i = 0; i < element.vertex_count; ++i) c += a[i] * x[stencil_[element.first_vertex + i]];
-      total += 0.5 * rigidity * (scale_[element.first_row + k] * c).squaredNorm();
+      total += 0.5 * rigidity * weight_[e] * (scale_[element.first_row + k] * c).squaredNorm();
     }
   }
   return total;

@@ -92,6 +92,7 @@ class BendingRigidityStage : public ConstraintStage {
   std::size_t constraintCount() const override { return rigidity_->rows(); }
   void beginSubstep(const SolverState& state, const SubstepContext& context) override;
   void solve(SolverState& state, const SubstepContext& context) override;
+  void heldChanged(VertexIndex v, bool held) override { rigidity_->setHeld(v, held); }
   const BendingRigidity& rigidity() const { return *rigidity_; }
 
  private:

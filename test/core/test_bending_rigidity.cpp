@@ -5,6 +5,7 @@
 #include <sbd_cloth/core/elastica.h>
 #include <sbd_cloth/core/material_presets.h>
 
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -145,19 +146,120 @@ TEST(BendingRigidity, NegativeOrNonFiniteRigidityIsRefused) {
   EXPECT_NE(options.validate().find("bending_rigidity"), std::string::npos);
 }
 
-// A clamped strip of length 2 c converges on the elastica's tip deflection: the error of the discrete plate
-// (stiffer, through the fit residual's O(l) share) halves with the cell size (docs/results.md "cantilever").
+/// A strip of n cells along its free length L = 1 and `across` cells across, plus two clamp columns behind
+/// x = 0 (the clamp holds the columns at x = -2l, -l and 0: position and slope), as the cantilever experiment
+/// builds it.
+ClothMesh clampedStripMesh(int n, int across, double length, GridSpec* spec) {
+  GridSpec& grid = *spec;
+  const double cell = length / n;
+  grid.nx = n + 3;
+  grid.ny = across + 1;
+  grid.width = cell * (grid.nx - 1);
+  grid.height = cell * across;
+  grid.origin = Vec3(-2.0 * cell, 0.0, 0.0);
+  return makeGridMesh(grid);
+}
+
+/// The small-deflection statics of that strip under the plate energy alone: K z = f with K from energy()
+/// (E = G/2 z^T K z for a flat strip displaced along z), unit weight per area and G = 1, the clamp held
+/// through setHeld() unless `hold_clamp` is false. Returns the tip row's mean deflection over the linear
+/// cantilever's w L^4 / (8 G), minus 1.
+double clampedStripStaticError(int n, bool hold_clamp) {
+  GridSpec grid;
+  const ClothMesh mesh = clampedStripMesh(n, 4, 1.0, &grid);
+  BendingRigidity rigidity(mesh, MeshTopology(mesh));
+  const int count = static_cast<int>(mesh.vertexCount());
+  std::vector<int> unknown(count, -1);
+  int unknowns = 0;
+  for (int v = 0; v < count; ++v) {
+    if (v % grid.nx < 3) {
+      if (hold_clamp) rigidity.setHeld(v, true);
+    } else {
+      unknown[v] = unknowns++;
+    }
+  }
+  auto energy = [&](int a, int b) {
+    std::vector<Vec3> x = mesh.positions;
+    x[a].z() += 1.0;
+    if (b >= 0) x[b].z() += 1.0;
+    return rigidity.energy(x, 1.0);
+  };
+  std::vector<double> diagonal(count);
+  for (int v = 0; v < count; ++v) diagonal[v] = energy(v, -1);
+  Eigen::MatrixXd k = Eigen::MatrixXd::Zero(unknowns, unknowns);
+  for (int a = 0; a < count; ++a) {
+    for (int b = 0; b < count; ++b) {
+      if (unknown[a] < 0 || unknown[b] < 0) continue;
+      // Stencils reach two cells (a vertex's elements and the triangles across them).
+      if (std::abs(a % grid.nx - b % grid.nx) > 4) continue;
+      k(unknown[a], unknown[b]) = a == b ? 2.0 * diagonal[a] : energy(a, b) - diagonal[a] - diagonal[b];
+    }
+  }
+  Eigen::VectorXd weight = Eigen::VectorXd::Zero(unknowns);
+  for (const Triangle& t : mesh.triangles) {
+    const auto& p = mesh.positions;
+    const double third = (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]).norm() / 6.0;
+    for (VertexIndex v : t) {
+      if (unknown[v] >= 0) weight[unknown[v]] += third;
+    }
+  }
+  const Eigen::VectorXd z = k.ldlt().solve(weight);
+  double tip = 0.0;
+  for (int j = 0; j < grid.ny; ++j) tip += z[unknown[j * grid.nx + grid.nx - 1]] / grid.ny;
+  return tip / (1.0 / 8.0) - 1.0;
+}
+
+// The clamp's triangles count half (BendingRigidity::setHeld): the linear cantilever's tip deflection is then
+// within 2 % at 12, 25 and 50 cells. At full weight they store the root's curvature over a cell inside the
+// clamp, where nothing bends: 13 % too stiff at 12 cells, 6 % at 25 (docs/algorithm.md "Bending rigidity").
+TEST(BendingRigidity, ClampedStripStaticsMatchTheBeamWithTheClampHeld) {
+  for (const int n : {12, 25, 50}) EXPECT_LT(std::abs(clampedStripStaticError(n, true)), 0.02) << n << " cells";
+  EXPECT_LT(clampedStripStaticError(12, false), -0.1);
+  EXPECT_LT(clampedStripStaticError(25, false), -0.05);
+}
+
+// Holding and releasing vertices reassembles the rows their triangles reach; with every hold released the
+// matrix is the constructor's to the bit, and while a patch is held the sweep differs beside it only.
+TEST(BendingRigidity, ReleasingEveryHeldVertexRestoresTheMatrixToTheBit) {
+  const ClothMesh mesh = flatGrid(9);
+  const MeshTopology topology(mesh);
+  const BendingRigidity fresh(mesh, topology);
+  BendingRigidity cycled(mesh, topology);
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> offset(-0.01, 0.01);
+  std::vector<Vec3> x = mesh.positions;
+  for (Vec3& p : x) p += Vec3(offset(random), offset(random), offset(random));
+  const std::vector<double> w(mesh.vertexCount(), 10.0);
+  auto sweep = [&](const BendingRigidity& rigidity) {
+    std::vector<Vec3> moved = x, held(mesh.vertexCount(), Vec3::Zero());
+    rigidity.solve(1e-4, 1e-3, moved.data(), x.data(), w.data(), nullptr, held.data());
+    return moved;
+  };
+  const std::vector<Vec3> expected = sweep(fresh);
+  // The 1-ring of the centre vertex 40: its 6 triangles have all three corners held.
+  const std::vector<VertexIndex> patch = {40, 39, 41, 31, 49, 30, 32, 48, 50};
+  for (VertexIndex v : patch) cycled.setHeld(v, true);
+  const std::vector<Vec3> while_held = sweep(cycled);
+  int changed = 0;
+  for (std::size_t v = 0; v < x.size(); ++v) changed += while_held[v] != expected[v];
+  EXPECT_GT(changed, 9);
+  EXPECT_LT(changed, 60);
+  EXPECT_LT(cycled.energy(x, 1e-4), fresh.energy(x, 1e-4));
+  for (VertexIndex v : patch) cycled.setHeld(v, false);
+  const std::vector<Vec3> released = sweep(cycled);
+  for (std::size_t v = 0; v < x.size(); ++v) {
+    for (int axis = 0; axis < 3; ++axis) EXPECT_EQ(released[v][axis], expected[v][axis]) << v;
+  }
+  EXPECT_EQ(cycled.energy(x, 1e-4), fresh.energy(x, 1e-4));
+}
+
+// A clamped strip of length 2 c (large deflection) settles on the elastica's tip deflection within a few per
+// cent already at 8 and 16 cells (docs/results.md "cantilever" has 25-100 cells at L/c = 1-4).
 double clampedStripDrop(int n, int substeps_per_cell2 = 4) {
   const double rigidity = 5e-6, density = 0.12;
   const double length = 2.0 * bendingLength(rigidity, density, 9.81);
   GridSpec grid;
-  const double cell = length / n;
-  grid.nx = n + 3;
-  grid.ny = 5;
-  grid.width = cell * (grid.nx - 1);
-  grid.height = cell * 4;
-  grid.origin = Vec3(-2.0 * cell, 0.0, 0.0);
-  const ClothMesh strip = makeGridMesh(grid);
+  const ClothMesh strip = clampedStripMesh(n, 4, length, &grid);
   SolverOptions options;
   options.areal_density = density;
   options.bending_rigidity = rigidity;
@@ -184,11 +286,10 @@ double clampedStripDrop(int n, int substeps_per_cell2 = 4) {
 TEST(BendingRigidity, ClampedStripConvergesOnTheElastica) {
   const double elastica =
       solveCantileverElastica(2.0 * bendingLength(5e-6, 0.12, 9.81), 5e-6, 0.12 * 9.81).tip_deflection;
-  const double coarse = std::abs(clampedStripDrop(8) / elastica - 1.0);
-  const double fine = std::abs(clampedStripDrop(16) / elastica - 1.0);
-  EXPECT_LT(coarse, 0.25);
-  EXPECT_LT(fine, 0.12);
-  EXPECT_LT(fine, 0.7 * coarse) << "error " << coarse << " at n = 8, " << fine << " at n = 16";
+  const double coarse = clampedStripDrop(8) / elastica - 1.0;
+  const double fine = clampedStripDrop(16) / elastica - 1.0;
+  EXPECT_LT(std::abs(coarse), 0.05) << "at n = 8";
+  EXPECT_LT(std::abs(fine), 0.03) << "at n = 16";
 }
 
 // The settled strip does not depend on the substep within the exact range: the rigidity's force is taken at

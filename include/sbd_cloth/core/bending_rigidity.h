@@ -67,8 +67,19 @@ class BendingRigidity {
   void solve(double rigidity, double h, Vec3* x, const Vec3* x_start, const double* inverse_masses, double* lambda,
              Vec3* held_impulse) const;
 
-  /// Energy G/2 sum |C|^2 of positions x, J (for tests and experiments).
+  /// Energy G/2 sum w_e |C|^2 of positions x, J (for tests and experiments); w_e is the element's weight
+  /// (setHeld()).
   double energy(const std::vector<Vec3>& x, double rigidity) const;
+
+  /// Vertex v is held (pinned or grasped: it moves rigidly with its holder) or released. A triangle whose three
+  /// corners are held lies inside a rigid holder and does not bend there; its element still measures the
+  /// bending of the free cloth at the holder's rim through the hinges it shares with it, of which only the
+  /// free side bends, so it counts with weight kHeldElementWeight (docs/algorithm.md "Bending rigidity": at
+  /// full weight a clamped 25-cell strip was 6 % too stiff, without these elements 18 % too soft). The matrix
+  /// rows the changed elements reach are assembled again, in the constructor's order (a mesh whose holds are
+  /// all released has the constructor's matrix to the bit).
+  void setHeld(VertexIndex v, bool held);
+  static constexpr double kHeldElementWeight = 0.5;
 
   /// max over free vertices of r_v = h^2 G w_v sum_j |K_vj| for the given inverse masses: <= 1 means the
   /// one-iteration solve applies the rigidity exactly; above, the vertex gets G / r_v.
@@ -78,6 +89,10 @@ class BendingRigidity {
   std::vector<RigidityElement> elements_;
   std::vector<VertexIndex> stencil_;
   std::vector<double> scale_;        // per row
+  std::vector<std::array<VertexIndex, 3>> corners_;  // per element: its triangle
+  std::vector<double> weight_;                       // per element: 1, or kHeldElementWeight when held
+  std::vector<std::uint32_t> element_offsets_, elements_of_;  // per vertex: the elements whose stencil has it
+  std::vector<char> held_;                                    // per vertex
   std::vector<double> coefficient_;  // per row and stencil entry, 1/m^2
   // The energy as one sparse symmetric matrix, E = G/2 sum_ij K_ij x_i . x_j (CSR over vertices): the
   // explicit sweep of the compliant range costs its nonzeros instead of every element's rows.
@@ -85,6 +100,9 @@ class BendingRigidity {
   std::vector<VertexIndex> matrix_columns_;
   std::vector<double> matrix_values_;
   std::vector<double> row_sums_;  // sum_j |K_ij| per vertex: the explicit sweep's stability bound
+
+  /// Sums row v of the matrix again from its elements, and its row sum.
+  void assembleRow(VertexIndex v);
 };
 
 }  // namespace sbd_cloth
