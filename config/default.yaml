@@ -122,7 +122,7 @@ bending:
   # Automatic tight level = loose level + this (integer >= 1). Default: 2.
   tight_level_offset: 2
   # A pin or grasp also holds the vertex's neighbours up to this ring (integer >= 0; 0 = the vertex alone).
-  # Default: 1.
+  # The held patch is rigid: its triangles count half in the bending rigidity (docs/algorithm.md). Default: 1.
   pin_ring: 1
   # Compliance of the spring network, m/N per unit strain, as for material/stretch_compliance (>= 0).
   # Default: 1e-4 (the former default membrane's; 40 times stiffer than cotton_shirting's, presets leave it).
