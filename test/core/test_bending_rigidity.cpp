@@ -236,7 +236,7 @@ TEST(BendingRigidity, ReleasingEveryHeldVertexRestoresTheMatrixToTheBit) {
     return moved;
   };
   const std::vector<Vec3> expected = sweep(fresh);
-  // The 1-ring of the centre vertex 40: its 6 triangles have all three corners held.
+  // The 3 x 3 block around the centre vertex 40: its 8 triangles have all three corners held.
   const std::vector<VertexIndex> patch = {40, 39, 41, 31, 49, 30, 32, 48, 50};
   for (VertexIndex v : patch) cycled.setHeld(v, true);
   const std::vector<Vec3> while_held = sweep(cycled);
