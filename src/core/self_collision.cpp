@@ -516,7 +516,7 @@ void SelfCollision::updateTilts() {
 
 void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities,
                               const std::vector<double>& inverse_masses, const Vec3& gravity, double dt,
-                              double thickness) {
+                              double thickness, int substeps) {
   bool rebuild = false;
   if (thickness != thickness_) {
     if (!(thickness > 0.0 && std::isfinite(thickness))) {
@@ -563,7 +563,7 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
       return;
     }
   }
-  horizon_end_ = step_start_ + kHorizonSteps * dt;
+  horizon_end_ = step_start_ + std::min(kHorizonSteps * dt, horizonLength(velocities, dt / substeps, substeps));
   left_.clear();
   findCandidates(positions, velocities, step_start_, left_);
   findTangles(positions);
@@ -601,6 +601,19 @@ void SelfCollision::findTangles(const std::vector<Vec3>& x) {
       for (const int w : {v, u, tri[0], tri[1], tri[2]}) tangled_[w] = 1;
     }
   }
+}
+
+double SelfCollision::horizonLength(const std::vector<Vec3>& velocities, double h, int remaining) const {
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const Vec3& v : velocities) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  // Paths faster than kMaxPathSpeed are slowed to it (findCandidates()), so no two differ by more.
+  const double spread = std::min((hi - lo).norm(), 2.0 * std::sqrt(3.0) * kMaxPathSpeed);
+  if (!(spread * remaining * h > kHorizonReach * thickness_)) return remaining * h;
+  const int substeps = static_cast<int>(kHorizonReach * thickness_ / (spread * h));
+  return std::clamp(substeps, 1, remaining) * h;
 }
 
 void SelfCollision::findLeftVertices(const std::vector<Vec3>& positions, double time) {
@@ -1003,21 +1016,23 @@ void SelfCollision::emitEdgeEdge(int e, int f, const MotionBox& first, const Mot
 int SelfCollision::solve(std::vector<Vec3>* positions, const std::vector<Vec3>& previous,
                          const std::vector<double>& inverse_masses, double friction, double h, int substep,
                          int substeps) {
-  (void)substeps;
   std::vector<Vec3>& x = *positions;
   const double substep_start = step_start_ + substep * h;
+  // The horizon of the last build ends at this substep's start (a short one: horizonLength()).
+  const bool expired = substep_start + 0.5 * h >= horizon_end_;
   if (!exhausted_) findLeftVertices(x, substep_start + h);
-  if (!exhausted_ && !left_.empty()) {
+  if (!exhausted_ && (expired || !left_.empty())) {
     // The vertices that left their paths are predicted again from the substep's start along this substep's
     // velocity and the step's acceleration, to the horizon's end; their pairs are found again.
     scratch_velocity_.resize(x.size());
     for (int v : left_) scratch_velocity_[v] = (x[v] - previous[v]) / h;
     const double saved_start = step_start_;
     step_start_ = substep_start;  // the candidates' distances are taken at the substep's start
-    if (left_.size() * 4 > x.size()) {
-      // Most of the cloth left: a full build is cheaper than the bookkeeping.
+    if (expired || left_.size() * 4 > x.size()) {
+      // A new horizon, or most of the cloth left: a full build (cheaper than the bookkeeping).
       for (std::size_t v = 0; v < x.size(); ++v) scratch_velocity_[v] = (x[v] - previous[v]) / h;
       left_.clear();
+      if (expired) horizon_end_ = substep_start + horizonLength(scratch_velocity_, h, substeps - substep);
     }
     findCandidates(previous, scratch_velocity_, substep_start, left_);
     step_start_ = saved_start;

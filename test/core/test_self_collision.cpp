@@ -208,6 +208,43 @@ TEST(SelfCollisionSolver, ClothFallingFromACornerOverItself) {
   EXPECT_GT(most_contacts, 0);
 }
 
+// The broad phase's horizon: a step's candidates cover every pair whose relative motion can close its gap
+// within the horizon, so when the cloth's parts move fast against each other the horizon is cut to whole
+// substeps over which the spread of the velocities covers at most kHorizonReach (8) thicknesses. Here the two
+// halves of a sheet slide apart along x at +-u, and the step of 10 substeps must build its candidates once
+// per horizon of k substeps: ceil(10 / k) builds.
+int broadPhaseBuildsInOneStep(double spread_in_thicknesses_per_substep) {
+  GridSpec grid;
+  grid.nx = grid.ny = 10;
+  const ClothMesh mesh = makeGridMesh(grid);
+  const MeshTopology topology(mesh);
+  const double thickness = 0.01, dt = 1.0 / 60.0, h = dt / 10.0;
+  SelfCollision detector(mesh.triangles, topology, mesh.positions, thickness);
+  const double u = 0.5 * spread_in_thicknesses_per_substep * thickness / h;
+  std::vector<Vec3> velocities(mesh.positions.size());
+  for (std::size_t v = 0; v < velocities.size(); ++v)
+    velocities[v] = Vec3(mesh.positions[v].x() < 0.5 * grid.width ? -u : u, 0.0, 0.0);
+  const std::vector<double> inverse_masses(mesh.positions.size(), 1.0);
+  std::vector<Vec3> x = mesh.positions;
+  const int before = detector.broadPhaseBuilds();
+  detector.beginStep(x, velocities, inverse_masses, Vec3::Zero(), dt, thickness, 10);
+  for (int substep = 0; substep < 10; ++substep) {
+    const std::vector<Vec3> previous = x;
+    for (std::size_t v = 0; v < x.size(); ++v) x[v] += h * velocities[v];
+    detector.solve(&x, previous, inverse_masses, 0.0, h, substep, 10);
+  }
+  return detector.broadPhaseBuilds() - before;
+}
+
+TEST(SelfCollisionBroadPhase, HorizonShrinksToTheSubstepsTheVelocitySpreadAllows) {
+  // The spread, in thicknesses per substep (each half moves at 3 m/s per unit: below the 10 m/s path cap).
+  EXPECT_EQ(broadPhaseBuildsInOneStep(0.0), 1);  // at rest: one build for the step
+  EXPECT_EQ(broadPhaseBuildsInOneStep(0.7), 1);  // 7 thicknesses over the 10 substeps: the whole step
+  EXPECT_EQ(broadPhaseBuildsInOneStep(2.0), 3);  // 4 substeps a horizon: builds at substeps 0, 4 and 8
+  EXPECT_EQ(broadPhaseBuildsInOneStep(2.5), 4);  // 3 substeps a horizon: builds at 0, 3, 6 and 9
+  EXPECT_EQ(broadPhaseBuildsInOneStep(3.0), 5);  // 2 substeps a horizon
+}
+
 }  // namespace
 }  // namespace sbd_cloth
 

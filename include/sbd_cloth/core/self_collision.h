@@ -53,17 +53,20 @@ class SelfCollision {
   SelfCollision(const std::vector<Triangle>& triangles, const MeshTopology& topology,
                 const std::vector<Vec3>& rest_positions, double thickness);
 
-  /// Once per step of length dt, before its substeps: finds every vertex-triangle and edge-edge pair that
-  /// may come within the thickness during the step, predicting each vertex's path from its velocity (and
-  /// gravity, for free vertices: inverse mass > 0). A changed thickness (m, > 0) rebuilds the rest filter.
+  /// Once per step of length dt (`substeps` substeps), before its substeps: finds every vertex-triangle and
+  /// edge-edge pair that may come within the thickness within the horizon (the step, or fewer substeps when
+  /// the cloth's parts move fast against each other: horizonLength()), predicting each vertex's path from its
+  /// velocity (and gravity, for free vertices: inverse mass > 0). A changed thickness (m, > 0) rebuilds the
+  /// rest filter.
   void beginStep(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities,
-                 const std::vector<double>& inverse_masses, const Vec3& gravity, double dt, double thickness);
+                 const std::vector<double>& inverse_masses, const Vec3& gravity, double dt, double thickness,
+                 int substeps);
 
   /// At the end of substep `substep` (0-based, of `substeps` of length h), after the constraint solve:
   /// resolves the candidate contacts (vertex-triangle, then edge-edge) against the positions at the
-  /// substep's start (`previous`). If a vertex has left its predicted path by more than its slack, the
-  /// candidates are found again first, from the substep's start, so none is missed. Returns the number of
-  /// active contacts.
+  /// substep's start (`previous`). If the horizon ends within this substep, or a vertex has left its
+  /// predicted path by more than its slack, the candidates are found again first, from the substep's start,
+  /// so none is missed. Returns the number of active contacts.
   int solve(std::vector<Vec3>* positions, const std::vector<Vec3>& previous,
             const std::vector<double>& inverse_masses, double friction, double h, int substep, int substeps);
 
@@ -165,6 +168,10 @@ class SelfCollision {
     const double tau = time - origin_time_;
     return origin_[v] + tau * velocity_[v] + (0.5 * tau * tau) * acceleration_[v];
   }
+  /// The horizon of a build at a substep boundary: the largest whole number of substeps of length h, from 1 to
+  /// `remaining`, over which the spread of `velocities` (the diagonal of their box, which bounds every
+  /// pair's relative speed) covers at most kHorizonReach thicknesses.
+  double horizonLength(const std::vector<Vec3>& velocities, double h, int remaining) const;
   /// The vertices further than the slack from their predicted position at `time`, into left_.
   void findLeftVertices(const std::vector<Vec3>& positions, double time);
   /// Finds the edges that pierce a candidate triangle at `positions` and the contacts that hold them.
@@ -179,9 +186,17 @@ class SelfCollision {
 
   /// The slack, as a fraction of the thickness.
   static constexpr double kSlackFloor = 0.25;
-  /// Steps a build predicts ahead: one, so that the step's acceleration predicts well; a build costs about
-  /// a refit (the flat parts are culled), and a longer horizon made more vertices leave their paths.
+  /// Steps a build predicts ahead at most: one, so that the step's acceleration predicts well; a build costs
+  /// about a refit (the flat parts are culled), and a longer horizon made more vertices leave their paths.
   static constexpr double kHorizonSteps = 1.0;
+  /// How far, in thicknesses, the cloth's parts may move relative to each other within one horizon: the
+  /// horizon is shortened to whole substeps until the spread of the vertex velocities covers at most this
+  /// (horizonLength()). Every pair whose relative motion could close its gap within the horizon is a
+  /// candidate, so a whole step's horizon on a 100 x 100 cloth folding over itself at 6 m/s (17 thicknesses a
+  /// step) spent the step's budget and left the cloth knotted. 8 measured best on that fall (2 s: 0
+  /// intersecting pairs and 59 s of CPU, against 3,427 pairs and 97 s without the cut; 2 and 4 also untangled
+  /// it but cost 99 and 109 s, 16 left 45 pairs); the fold and the crumple at 25 and 50 never reach it.
+  static constexpr double kHorizonReach = 8.0;
   /// Pairs closer than this many thicknesses in the rest shape never collide.
   static constexpr double kRestFilterRadius = 1.5;
   /// Triangles per leaf of the hierarchy.
