@@ -951,19 +951,51 @@ void SelfCollision::leafPairs(int a, int b) {
   if (a != b) boxes(y, y_triangles, y_edges);
   const MotionBox* y_triangle_boxes = a != b ? y_triangles : x_triangles;
   const MotionBox* y_edge_boxes = a != b ? y_edges : x_edges;
-  auto vertices_against = [this](const Node& owner, const Node& other, const MotionBox* other_triangles) {
+  // Two different leaves: only the primitives of each that can reach the other leaf's box take part. A
+  // primitive apart from the whole leaf is apart from each of its primitives (apart() is monotone in the
+  // boxes, and a leaf's box holds every primitive of it that is not torn), so the candidates and their order
+  // are those of the full double loop; the double loop's box tests were most of a build's time in a cloth
+  // curved as a whole, whose neighbouring leaves overlap only along their borders.
+  auto reaching = [a, b](const MotionBox* primitive_boxes, int count, const MotionBox& other_leaf, int* kept) {
+    int kept_count = 0;
+    for (int k = 0; k < count; ++k) {
+      if (a == b || !primitive_boxes[k].apart(other_leaf)) kept[kept_count++] = k;
+    }
+    return kept_count;
+  };
+  auto reaching_vertices = [this, a, b](const Node& owner, const MotionBox& other_leaf, int* kept) {
+    int kept_count = 0;
     for (int i = owner.vertex_begin; i < owner.vertex_end; ++i) {
-      const int v = owned_vertices_[i];
-      for (int k = other.triangle_begin; k < other.triangle_end; ++k)
-        emitVertexTriangle(v, ordered_triangles_[k], other_triangles[k - other.triangle_begin]);
+      if (a == b || !vertex_motion_[owned_vertices_[i]].apart(other_leaf)) kept[kept_count++] = i;
+    }
+    return kept_count;
+  };
+  int kept_vertices[3 * kLeafTriangles], kept_triangles[kLeafTriangles];
+  auto vertices_against = [&](const Node& owner, const Node& other, const MotionBox* other_triangles) {
+    const int vertex_count = reaching_vertices(owner, other.motion, kept_vertices);
+    if (vertex_count == 0) return;
+    const int triangle_count =
+        reaching(other_triangles, other.triangle_end - other.triangle_begin, owner.motion, kept_triangles);
+    for (int p = 0; p < vertex_count; ++p) {
+      const int v = owned_vertices_[kept_vertices[p]];
+      for (int q = 0; q < triangle_count; ++q) {
+        const int k = kept_triangles[q];
+        emitVertexTriangle(v, ordered_triangles_[other.triangle_begin + k], other_triangles[k]);
+      }
     }
   };
   vertices_against(x, y, y_triangle_boxes);
   if (a != b) vertices_against(y, x, x_triangles);
-  for (int i = x.edge_begin; i < x.edge_end; ++i) {
-    for (int j = (a == b ? i + 1 : y.edge_begin); j < y.edge_end; ++j) {
-      const int e = owned_edges_[i], f = owned_edges_[j];
-      const MotionBox &e_box = x_edges[i - x.edge_begin], &f_box = y_edge_boxes[j - y.edge_begin];
+  int kept_x_edges[3 * kLeafTriangles], kept_y_edges[3 * kLeafTriangles];
+  const int x_edge_count = reaching(x_edges, x.edge_end - x.edge_begin, y.motion, kept_x_edges);
+  const int y_edge_count = reaching(y_edge_boxes, y.edge_end - y.edge_begin, x.motion, kept_y_edges);
+  for (int p = 0; p < x_edge_count; ++p) {
+    const int i = kept_x_edges[p];
+    // Within one leaf each pair once (kept lists are then the whole ranges, in order).
+    for (int q = (a == b ? p + 1 : 0); q < y_edge_count; ++q) {
+      const int j = kept_y_edges[q];
+      const int e = owned_edges_[x.edge_begin + i], f = owned_edges_[y.edge_begin + j];
+      const MotionBox &e_box = x_edges[i], &f_box = y_edge_boxes[j];
       if (e < f) {
         emitEdgeEdge(e, f, e_box, f_box);
       } else {
