@@ -563,7 +563,7 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
       return;
     }
   }
-  horizon_end_ = step_start_ + std::min(kHorizonSteps * dt, horizonLength(velocities, dt / substeps, substeps));
+  horizon_end_ = step_start_ + std::min(kHorizonSteps * dt, horizonLength(velocities, dt / substeps, substeps, substeps));
   left_.clear();
   findCandidates(positions, velocities, step_start_, left_);
   findTangles(positions);
@@ -603,7 +603,8 @@ void SelfCollision::findTangles(const std::vector<Vec3>& x) {
   }
 }
 
-double SelfCollision::horizonLength(const std::vector<Vec3>& velocities, double h, int remaining) const {
+double SelfCollision::horizonLength(const std::vector<Vec3>& velocities, double h, int remaining,
+                                    int substeps_per_step) const {
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   for (const Vec3& v : velocities) {
     lo = lo.cwiseMin(v);
@@ -613,7 +614,8 @@ double SelfCollision::horizonLength(const std::vector<Vec3>& velocities, double 
   const double spread = std::min((hi - lo).norm(), 2.0 * std::sqrt(3.0) * kMaxPathSpeed);
   if (!(spread * remaining * h > kHorizonReach * thickness_)) return remaining * h;
   const int substeps = static_cast<int>(kHorizonReach * thickness_ / (spread * h));
-  return std::clamp(substeps, 1, remaining) * h;
+  const int shortest = (substeps_per_step + kMaxHorizonsPerStep - 1) / kMaxHorizonsPerStep;
+  return std::clamp(std::max(substeps, shortest), 1, remaining) * h;
 }
 
 void SelfCollision::findLeftVertices(const std::vector<Vec3>& positions, double time) {
@@ -1064,7 +1066,7 @@ int SelfCollision::solve(std::vector<Vec3>* positions, const std::vector<Vec3>& 
       // A new horizon, or most of the cloth left: a full build (cheaper than the bookkeeping).
       for (std::size_t v = 0; v < x.size(); ++v) scratch_velocity_[v] = (x[v] - previous[v]) / h;
       left_.clear();
-      if (expired) horizon_end_ = substep_start + horizonLength(scratch_velocity_, h, substeps - substep);
+      if (expired) horizon_end_ = substep_start + horizonLength(scratch_velocity_, h, substeps - substep, substeps);
     }
     findCandidates(previous, scratch_velocity_, substep_start, left_);
     step_start_ = saved_start;

@@ -210,9 +210,9 @@ TEST(SelfCollisionSolver, ClothFallingFromACornerOverItself) {
 
 // The broad phase's horizon: a step's candidates cover every pair whose relative motion can close its gap
 // within the horizon, so when the cloth's parts move fast against each other the horizon is cut to whole
-// substeps over which the spread of the velocities covers at most kHorizonReach (8) thicknesses. Here the two
-// halves of a sheet slide apart along x at +-u, and the step of 10 substeps must build its candidates once
-// per horizon of k substeps: ceil(10 / k) builds.
+// substeps over which the spread of the velocities covers at most kHorizonReach (8) thicknesses, and no fewer
+// than a third of the step (kMaxHorizonsPerStep). Here the two halves of a sheet slide apart along x at +-u,
+// and the step of 10 substeps must build its candidates once per horizon of k substeps: ceil(10 / k) builds.
 int broadPhaseBuildsInOneStep(double spread_in_thicknesses_per_substep) {
   GridSpec grid;
   grid.nx = grid.ny = 10;
@@ -240,9 +240,9 @@ TEST(SelfCollisionBroadPhase, HorizonShrinksToTheSubstepsTheVelocitySpreadAllows
   // The spread, in thicknesses per substep (each half moves at 3 m/s per unit: below the 10 m/s path cap).
   EXPECT_EQ(broadPhaseBuildsInOneStep(0.0), 1);  // at rest: one build for the step
   EXPECT_EQ(broadPhaseBuildsInOneStep(0.7), 1);  // 7 thicknesses over the 10 substeps: the whole step
-  EXPECT_EQ(broadPhaseBuildsInOneStep(2.0), 3);  // 4 substeps a horizon: builds at substeps 0, 4 and 8
-  EXPECT_EQ(broadPhaseBuildsInOneStep(2.5), 4);  // 3 substeps a horizon: builds at 0, 3, 6 and 9
-  EXPECT_EQ(broadPhaseBuildsInOneStep(3.0), 5);  // 2 substeps a horizon
+  EXPECT_EQ(broadPhaseBuildsInOneStep(1.5), 2);  // 5 substeps a horizon: builds at substeps 0 and 5
+  EXPECT_EQ(broadPhaseBuildsInOneStep(2.0), 3);  // 4 substeps a horizon: builds at 0, 4 and 8
+  EXPECT_EQ(broadPhaseBuildsInOneStep(3.0), 3);  // 2 would do, but a horizon is at least 4 of the 10
 }
 
 }  // namespace

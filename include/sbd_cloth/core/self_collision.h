@@ -168,10 +168,11 @@ class SelfCollision {
     const double tau = time - origin_time_;
     return origin_[v] + tau * velocity_[v] + (0.5 * tau * tau) * acceleration_[v];
   }
-  /// The horizon of a build at a substep boundary: the largest whole number of substeps of length h, from 1 to
+  /// The horizon of a build at a substep boundary: the largest whole number of substeps of length h, up to
   /// `remaining`, over which the spread of `velocities` (the diagonal of their box, which bounds every
-  /// pair's relative speed) covers at most kHorizonReach thicknesses.
-  double horizonLength(const std::vector<Vec3>& velocities, double h, int remaining) const;
+  /// pair's relative speed) covers at most kHorizonReach thicknesses, but no fewer than a kMaxHorizonsPerStep-th
+  /// of the step's `substeps_per_step`.
+  double horizonLength(const std::vector<Vec3>& velocities, double h, int remaining, int substeps_per_step) const;
   /// The vertices further than the slack from their predicted position at `time`, into left_.
   void findLeftVertices(const std::vector<Vec3>& positions, double time);
   /// Finds the edges that pierce a candidate triangle at `positions` and the contacts that hold them.
@@ -197,6 +198,11 @@ class SelfCollision {
   /// intersecting pairs and 59 s of CPU, against 3,427 pairs and 97 s without the cut; 2 and 4 also untangled
   /// it but cost 99 and 109 s, 16 left 45 pairs); the fold and the crumple at 25 and 50 never reach it.
   static constexpr double kHorizonReach = 8.0;
+  /// At most this many horizons (full builds) a step from that cut: its horizons are at least a third of the
+  /// step. A cloth whipped about at 2-20 m/s by frames that jump (the soak's kind of input, 64 x 64 at 30 Hz)
+  /// otherwise built at every substep and took 2.7x the CPU (107-117 s for 200 steps against 40 before the
+  /// cut) for as many intersecting pairs; with 3 it took 36 s, and the corner drop kept its 0 pairs (56 s).
+  static constexpr int kMaxHorizonsPerStep = 3;
   /// Pairs closer than this many thicknesses in the rest shape never collide.
   static constexpr double kRestFilterRadius = 1.5;
   /// Triangles per leaf of the hierarchy.
