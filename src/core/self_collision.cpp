@@ -563,7 +563,8 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
       return;
     }
   }
-  horizon_end_ = step_start_ + std::min(kHorizonSteps * dt, horizonLength(velocities, dt / substeps, substeps, substeps));
+  const double horizon = horizonLength(velocities, dt / substeps, substeps, substeps);
+  horizon_end_ = step_start_ + std::min(kHorizonSteps * dt, horizon);
   left_.clear();
   findCandidates(positions, velocities, step_start_, left_);
   findTangles(positions);
@@ -956,9 +957,10 @@ void SelfCollision::leafPairs(int a, int b) {
   // Two different leaves: only the primitives of each that can reach the other leaf's box take part. A
   // primitive apart from the whole leaf is apart from each of its primitives (apart() is monotone in the
   // boxes, and a leaf's box holds every primitive of it that is not torn), so the candidates and their order
-  // are those of the full double loop; the double loop's box tests were most of a build's time in a cloth
-  // curved as a whole, whose neighbouring leaves overlap only along their borders.
-  auto reaching = [a, b](const MotionBox* primitive_boxes, int count, const MotionBox& other_leaf, int* kept) {
+  // are those of the full double loop. It saves about 7 % of the builds of a cloth curved as a whole
+  // (docs/results.md): the boxes of neighbouring leaves overlap over most of their primitives.
+  auto reaching = [a, b](const MotionBox* primitive_boxes, int count, const MotionBox& other_leaf,
+                         int* kept) {
     int kept_count = 0;
     for (int k = 0; k < count; ++k) {
       if (a == b || !primitive_boxes[k].apart(other_leaf)) kept[kept_count++] = k;
@@ -1066,7 +1068,9 @@ int SelfCollision::solve(std::vector<Vec3>* positions, const std::vector<Vec3>& 
       // A new horizon, or most of the cloth left: a full build (cheaper than the bookkeeping).
       for (std::size_t v = 0; v < x.size(); ++v) scratch_velocity_[v] = (x[v] - previous[v]) / h;
       left_.clear();
-      if (expired) horizon_end_ = substep_start + horizonLength(scratch_velocity_, h, substeps - substep, substeps);
+      if (expired) {
+        horizon_end_ = substep_start + horizonLength(scratch_velocity_, h, substeps - substep, substeps);
+      }
     }
     findCandidates(previous, scratch_velocity_, substep_start, left_);
     step_start_ = saved_start;

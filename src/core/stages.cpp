@@ -405,8 +405,8 @@ void SelfCollisionStage::beginStep(const SolverState& state, const SolverOptions
                                    double thickness) {
   contacts_ = 0;
   if (!options.self_collision.enabled || !detector_) return;
-  detector_->beginStep(state.positions, state.velocities, state.inverse_masses, options.gravity, dt, thickness,
-                       options.substeps);
+  detector_->beginStep(state.positions, state.velocities, state.inverse_masses, options.gravity, dt,
+                       thickness, options.substeps);
 }
 
 void SelfCollisionStage::solve(SolverState& state, const SubstepContext& context) {

@@ -170,9 +170,10 @@ class SelfCollision {
   }
   /// The horizon of a build at a substep boundary: the largest whole number of substeps of length h, up to
   /// `remaining`, over which the spread of `velocities` (the diagonal of their box, which bounds every
-  /// pair's relative speed) covers at most kHorizonReach thicknesses, but no fewer than a kMaxHorizonsPerStep-th
-  /// of the step's `substeps_per_step`.
-  double horizonLength(const std::vector<Vec3>& velocities, double h, int remaining, int substeps_per_step) const;
+  /// pair's relative speed) covers at most kHorizonReach thicknesses, but no fewer than
+  /// substeps_per_step / kMaxHorizonsPerStep (rounded up).
+  double horizonLength(const std::vector<Vec3>& velocities, double h, int remaining,
+                       int substeps_per_step) const;
   /// The vertices further than the slack from their predicted position at `time`, into left_.
   void findLeftVertices(const std::vector<Vec3>& positions, double time);
   /// Finds the edges that pierce a candidate triangle at `positions` and the contacts that hold them.
