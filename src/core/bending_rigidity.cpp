@@ -10,6 +10,10 @@
 namespace sbd_cloth {
 namespace {
 
+/// Matrix rows per parallel chunk: fixed, so that chunk bounds never depend on the thread count (10 chunks at
+/// 100 x 100; each about 0.1 ms of work per substep, well above a task's overhead).
+constexpr std::size_t kRowsPerChunk = 1024;
+
 /// cot of the angle between a and b (0 for a degenerate corner).
 double cotangent(const Vec3& a, const Vec3& b) {
   const double sine = a.cross(b).norm();
@@ -279,7 +283,7 @@ void BendingRigidity::setHeld(VertexIndex v, bool held) {
 // its three spatial components share one denominator, so one projection solves all three (as solveIsometric
 // does). The rows of an element are solved one after the other (Gauss-Seidel).
 void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_start, const double* w,
-                            double* lambda, Vec3* held_impulse) const {
+                            double* lambda, Vec3* held_impulse, const ParallelChunks* parallel) const {
   const double alpha_tilde = 1.0 / (rigidity * h * h);
   if (!lambda) {
     // One iteration per substep: the compensated projection of every row is dlambda = -C / alpha~, i.e. the
@@ -316,23 +320,37 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
     const std::size_t rows = matrix_offsets_.size() - 1;
     const double* values = matrix_values_.data();
     const VertexIndex* columns = matrix_columns_.data();
-    auto addTerms = [&](Vec3* kx, std::uint32_t begin, std::uint32_t end) {
+    // The arrays by value: the chunk lambda below takes the locals' addresses, and a store to x could then alias
+    // them, which made the one-thread sweep reload them after every row (1.5 % slower).
+    auto addTerms = [values, columns, x_start](Vec3* kx, std::uint32_t begin, std::uint32_t end) {
       for (std::uint32_t e = begin; e < end; ++e) *kx += values[e] * x_start[columns[e]];
     };
-    for (std::size_t v = 0; v < rows; v += 2) {
-      // The last row alone when their number is odd (an empty second row).
-      const std::uint32_t a_begin = matrix_offsets_[v], a_end = matrix_offsets_[v + 1];
-      const std::uint32_t b_begin = a_end, b_end = v + 1 < rows ? matrix_offsets_[v + 2] : a_end;
-      const std::uint32_t common = std::min(a_end - a_begin, b_end - b_begin);
-      Vec3 kx_a = Vec3::Zero(), kx_b = Vec3::Zero();
-      for (std::uint32_t i = 0; i < common; ++i) {
-        kx_a += values[a_begin + i] * x_start[columns[a_begin + i]];
-        kx_b += values[b_begin + i] * x_start[columns[b_begin + i]];
+    const std::uint32_t* offsets = matrix_offsets_.data();
+    auto rowRange = [values, columns, x_start, offsets, &addTerms, &apply](std::size_t first, std::size_t last) {
+      for (std::size_t v = first; v < last; v += 2) {
+        // The last row alone when the range's count is odd (an empty second row).
+        const std::uint32_t a_begin = offsets[v], a_end = offsets[v + 1];
+        const std::uint32_t b_begin = a_end, b_end = v + 1 < last ? offsets[v + 2] : a_end;
+        const std::uint32_t common = std::min(a_end - a_begin, b_end - b_begin);
+        Vec3 kx_a = Vec3::Zero(), kx_b = Vec3::Zero();
+        for (std::uint32_t i = 0; i < common; ++i) {
+          kx_a += values[a_begin + i] * x_start[columns[a_begin + i]];
+          kx_b += values[b_begin + i] * x_start[columns[b_begin + i]];
+        }
+        addTerms(&kx_a, a_begin + common, a_end);
+        addTerms(&kx_b, b_begin + common, b_end);
+        if (a_end > a_begin) apply(v, kx_a);
+        if (b_end > b_begin) apply(v + 1, kx_b);
       }
-      addTerms(&kx_a, a_begin + common, a_end);
-      addTerms(&kx_b, b_begin + common, b_end);
-      if (a_end > a_begin) apply(v, kx_a);
-      if (b_end > b_begin) apply(v + 1, kx_b);
+    };
+    // Rows are independent (each reads x_start and row_sums_, writes its own x[v] or held_impulse[v]), so the
+    // chunks may run on any threads in any order: the same bits for every thread count. 13 % of a one-thread
+    // 100 x 100 step ran here serially before (perf, docs/results.md "Speed").
+    if (parallel && parallel->threads() > 1) {
+      parallel->forChunks(rows, kRowsPerChunk,
+                          [&](std::size_t, std::size_t begin, std::size_t end) { rowRange(begin, end); });
+    } else {
+      rowRange(0, rows);
     }
     return;
   }

@@ -5,6 +5,12 @@
 #include <unordered_map>
 
 namespace sbd_cloth {
+namespace {
+
+/// Triangles per parallel chunk of the normals' sweep (fixed: chunk bounds never depend on the thread count).
+constexpr std::size_t kTrianglesPerChunk = 4096;
+
+}  // namespace
 
 FoldStops::FoldStops(const ClothMesh& mesh, const MeshTopology& topology)
     : triangles_(mesh.triangles),
@@ -88,7 +94,8 @@ void FoldStops::open(int t, Vec3* x, const double* w, Vec3* held_impulse) {
   opened_.push_back(t);
 }
 
-void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope) {
+void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope,
+                      const ParallelChunks* parallel) {
   // A hinge is folded past 90 degrees exactly when the two (consistently oriented) normals point apart. The
   // sweep over every triangle is the stops' whole cost while nothing is folded, so it runs on flat arrays: the
   // normals, then the first neighbour of each watched triangle (almost always on the same side, which ends the
@@ -138,7 +145,12 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope)
     normal[3 * t + 1] = u2 * v0 - u0 * v2;
     normal[3 * t + 2] = u0 * v1 - u1 * v0;
   };
-  if (everywhere) {
+  if (everywhere && parallel && parallel->threads() > 1) {
+    // Fixed chunks (the bounds do not depend on the thread count); each triangle writes its own normal.
+    parallel->forChunks(count, kTrianglesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
+      for (std::size_t t = begin; t < end; ++t) computeNormal(t);
+    });
+  } else if (everywhere) {
     for (std::size_t t = 0; t < count; ++t) computeNormal(t);
   } else {
     for (const int t : beside_normals_) computeNormal(static_cast<std::size_t>(t));

@@ -255,7 +255,8 @@ void BendingRigidityStage::solve(SolverState& state, const SubstepContext& conte
   if (!(rigidity > 0.0)) return;
   rigidity_->solve(rigidity, context.h, state.positions.data(), state.previous_positions.data(),
                    state.inverse_masses.data(),
-                   context.accumulate_lambda ? lambda_.data() : nullptr, state.held_impulse.data());
+                   context.accumulate_lambda ? lambda_.data() : nullptr, state.held_impulse.data(),
+                   context.parallel);
 }
 
 void FoldStopStage::solve(SolverState& state, const SubstepContext& context) {
@@ -265,7 +266,8 @@ void FoldStopStage::solve(SolverState& state, const SubstepContext& context) {
   // "Fold stops").
   stops_.solve(state.positions.data(), state.inverse_masses.data(), state.held_impulse.data(),
                context.options->self_collision.enabled ? FoldStops::Scope::kBesideHeldVertices
-                                                       : FoldStops::Scope::kEverywhere);
+                                                       : FoldStops::Scope::kEverywhere,
+               context.parallel);
 }
 
 // --- strain triangles --------------------------------------------------------------------------------------

@@ -23,6 +23,7 @@
 // ratio 1) lets free edges curl at no cost: a 4-cell cantilever strip then droops twice the elastica's.
 #pragma once
 
+#include <sbd_cloth/core/constraint_stage.h>
 #include <sbd_cloth/core/mesh.h>
 #include <sbd_cloth/core/topology.h>
 
@@ -64,8 +65,10 @@ class BendingRigidity {
   /// where r_v > 1 (Gershgorin's bound: stable, but the rigidity there is G / r_v; numericalRatio() reports the
   /// worst r_v, and r ~ h^2, so more substeps restore the exact range). With `lambda` (3 per row,
   /// iterations > 1), standard XPBD over the elements on x, exact at convergence (x_start unused).
+  /// `parallel` (optional) runs the matrix rows in chunks on the solver's threads: each row reads x_start only
+  /// and writes its own vertex, so every thread count gives the same bits. The element sweep stays serial.
   void solve(double rigidity, double h, Vec3* x, const Vec3* x_start, const double* inverse_masses, double* lambda,
-             Vec3* held_impulse) const;
+             Vec3* held_impulse, const ParallelChunks* parallel = nullptr) const;
 
   /// Energy G/2 sum w_e |C|^2 of positions x, J (for tests and experiments); w_e is the element's weight
   /// (setHeld()).

@@ -23,6 +23,7 @@
 #pragma once
 
 #include <sbd_cloth/core/bending.h>
+#include <sbd_cloth/core/constraint_stage.h>
 #include <sbd_cloth/core/mesh.h>
 #include <sbd_cloth/core/topology.h>
 
@@ -62,7 +63,10 @@ class FoldStops {
   /// Opens the least folded hinge of every watched triangle folded past kMaxFold over all its neighbours to
   /// kOpenedFold (one projection), then looks again at the opened triangles and their neighbours, up to
   /// kMaxPasses passes in all; held vertices (w = 0) stay and get the impulse grad C * dlambda in held_impulse.
-  void solve(Vec3* x, const double* inverse_masses, Vec3* held_impulse, Scope scope = Scope::kEverywhere);
+  /// `parallel` (optional) computes the normals on the solver's threads (each triangle's own; the same bits for
+  /// every thread count); the opening itself is serial.
+  void solve(Vec3* x, const double* inverse_masses, Vec3* held_impulse, Scope scope = Scope::kEverywhere,
+             const ParallelChunks* parallel = nullptr);
   /// A vertex was held or released (its inverse mass changed): Scope::kBesideHeldVertices finds the triangles
   /// it watches again at the next solve(). Until then it keeps those of the last one.
   void heldChanged() { beside_held_valid_ = false; }
