@@ -167,6 +167,8 @@ inline GreenStrainBatch makeGreenStrainBatch(const StrainTriangleRest* const tri
 struct GreenStrainSubstep {
   double stretch_alpha_tilde, shear_alpha_tilde;
   double stretch_gamma, shear_gamma;
+  /// Smallest area ratio |det F| a triangle keeps (a hard one-sided constraint after the shear); 0 = none.
+  double area_floor = 0.0;
 };
 
 /// One XPBD Gauss-Seidel pass over the three Green-strain constraints of the batch's triangles (SBD's
@@ -284,6 +286,45 @@ SBD_CLOTH_ALWAYS_INLINE inline void solveGreenStrainBatch(const GreenStrainBatch
   const Lanes delta = delta_lambda(2, kernel::dot(f1, f2), weighted_gradient, rate, substep.shear_alpha_tilde,
                                    substep.shear_gamma);
   apply(delta, delta, delta, g0, g1, g2);
+
+  // Area floor: C = |det F| - a >= 0 with |det F| = |f1 x f2| = |det Q^-1| |e1 x e2|, the area ratio, one
+  // hard projection (PBD, no compliance) on the lanes below it. grad_1 = s (e2 x n), grad_2 = s (n x e1),
+  // grad_0 = -(grad_1 + grad_2) with n the unit normal and s = |det Q^-1|. Soft shear lets a triangle shear
+  // almost flat between stiff stretch constraints (a 100 x 100 cloth hanging from a corner sheared interior
+  // triangles to 7 % of their area); nothing else in SBD bounds the area (docs/algorithm.md, "Area floor").
+  if (substep.area_floor > 0.0) {
+    const L3 d1 = x[1] - x[0];
+    const L3 d2 = x[2] - x[0];
+    const L3 normal = {d1.y * d2.z - d1.z * d2.y, d1.z * d2.x - d1.x * d2.z, d1.x * d2.y - d1.y * d2.x};
+    const Lanes twice_area_squared = kernel::dot(normal, normal);
+    const Lanes det = batch.q00 * batch.q11 - batch.q10 * batch.q01;
+    const Lanes ratio_squared = (det * det) * twice_area_squared;
+    bool any_below = false;  // almost never: the rest (a square root and a division per lane) is skipped
+    for (int lane = 0; lane < count; ++lane)
+      any_below |= ratio_squared[lane] < substep.area_floor * substep.area_floor;
+    if (any_below) {
+      Lanes twice_area = twice_area_squared;  // every lane overwritten below
+      for (int lane = 0; lane < kernel::kLanes; ++lane)
+        twice_area[lane] = std::sqrt(twice_area_squared[lane]);
+      const Lanes scale = kernel::select(det < zero, zero - det, det);
+      const Lanes floor = substep.area_floor * one;
+      const Lanes value = scale * twice_area - floor;
+      // Only lanes below the floor with a defined normal (a triangle collapsed to a line has none).
+      const auto active = (value < zero) & (twice_area > kMinAxisLength * kMinAxisLength);
+      const Lanes inverse_length =
+          kernel::select(active, scale / kernel::select(active, twice_area, one), zero);
+      const L3 n = inverse_length * normal;  // s n: the scale folded in
+      const L3 h1 = {d2.y * n.z - d2.z * n.y, d2.z * n.x - d2.x * n.z, d2.x * n.y - d2.y * n.x};
+      const L3 h2 = {n.y * d1.z - n.z * d1.y, n.z * d1.x - n.x * d1.z, n.x * d1.y - n.y * d1.x};
+      const L3 h0 = (zero - one) * (h1 + h2);
+      const Lanes weights =
+          w[0] * kernel::dot(h0, h0) + w[1] * kernel::dot(h1, h1) + w[2] * kernel::dot(h2, h2);
+      const auto solvable = active & (weights > kMinDenominator);
+      const Lanes lift =
+          kernel::select(solvable, (zero - value) / kernel::select(solvable, weights, one), zero);
+      apply(lift, lift, lift, h0, h1, h2);
+    }
+  }
 
   for (int k = 0; k < 3; ++k) {
     for (int lane = 0; lane < count; ++lane) {

@@ -39,6 +39,9 @@ void resetLambda(std::vector<double>* lambda, std::size_t count, const SubstepCo
 /// Batches and vertices per parallel chunk: fixed, so that chunk bounds never depend on the thread count.
 constexpr std::size_t kBatchesPerChunk = 64;
 constexpr std::size_t kVerticesPerChunk = 2048;
+/// The area ratio below which the strain kernel lifts a triangle back (green_strain_batch.h): a quarter, well
+/// above the metrics' degenerate tenth; measured on the 100 x 100 corner hang (docs/results.md).
+constexpr double kAreaFloor = 0.25;
 
 // `lambda` is null for one iteration per substep: lambda then starts at zero for every constraint.
 SBD_CLOTH_CLONES void solveGreenStrainBatches(const GreenStrainBatch* batches, std::size_t count,
@@ -341,10 +344,13 @@ void StrainTriangleStage::solve(SolverState& state, const SubstepContext& contex
   const double inverse_h2 = context.inverse_h2;
   const double damping_per_compliance = context.damping_over_h;
   if (!options.normalize_stretch && !options.normalize_shear) {
-    const GreenStrainSubstep substep{options.stretch_compliance * inverse_h2,
-                                     options.shear_compliance * inverse_h2,
-                                     options.stretch_compliance * damping_per_compliance,
-                                     options.shear_compliance * damping_per_compliance};
+    // The area floor only without self-collision: inside a knot (a grasp teleported by metres) the floor
+    // reopened squashed triangles across the other layer and the untangling then left 3 intersecting pairs
+    // (docs/algorithm.md, "Area floor").
+    const GreenStrainSubstep substep{
+        options.stretch_compliance * inverse_h2, options.shear_compliance * inverse_h2,
+        options.stretch_compliance * damping_per_compliance,
+        options.shear_compliance * damping_per_compliance, options.self_collision.enabled ? 0.0 : kAreaFloor};
     // Colour by colour; the batches of a colour share no vertex (held ones included), so they run in
     // parallel chunks and write disjoint positions and held impulses.
     const bool damped = options.strain_damping > 0.0;

@@ -110,8 +110,10 @@ TEST(FoldStops, EveryTriangleWithTwoOrThreeNeighboursHasAStop) {
 // cloth swinging through its own folds had 1 flipped triangle at step 50, and its far corner was still 0.61 m
 // high after 2 s). Before the stops ran after the iterations (and opened the least folded hinge), 1-3
 // triangles were flipped at the worst step: at the pin patch's rim and on the free edge.
+// At 100 x 100 interior triangles used to shear to 7-10 % of their area for a step (1.48-1.80 s): the strain
+// kernel's area floor keeps them at a quarter (green_strain_batch.h).
 TEST(FoldStops, AClothFallingFromACornerFlipsNoTriangleAtAnyStep) {
-  for (const int n : {25, 50}) {
+  for (const int n : {25, 50, 100}) {
     GridSpec grid;
     grid.nx = grid.ny = n;
     grid.origin = Vec3(0, 0, 1);

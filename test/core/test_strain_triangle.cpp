@@ -154,5 +154,48 @@ TEST(GreenStrainBatch, MatchesTheReferenceKernelLaneByLane) {
   }
 }
 
+// The area floor (green_strain_batch.h): a triangle sheared to 5 % of its rest area is lifted back to the
+// floor's quarter by one projection, split by inverse mass with the held corner's share in its impulse; one
+// above the floor is not touched by it. The strain constraints are switched off (infinite compliance) so
+// that only the floor acts.
+TEST(GreenStrainBatch, AreaFloorLiftsASquashedTriangleToAQuarterOfItsArea) {
+  const Vec2 u0(0, 0), u1(0.1, 0), u2(0, 0.1);
+  std::vector<StrainTriangleRest> rest(2);
+  makeStrainTriangleRest({0, 1, 2}, u0, u1, u2, &rest[0]);
+  makeStrainTriangleRest({3, 4, 5}, u0, u1, u2, &rest[1]);
+  // Triangle 0 sheared flat: its third corner slid along the first edge to 5 % of the area; triangle 1 at
+  // 50 %. Corner 0 of triangle 0 is held.
+  const std::vector<double> start = {0, 0, 0, 0.1, 0, 0, 0.09, 0.005, 0, 0, 0, 1, 0.1, 0, 1, 0.05, 0.05, 1};
+  std::vector<double> inverse_masses = {0.0, 50.0, 50.0, 50.0, 50.0, 50.0};
+  auto areaRatio = [&](const std::vector<double>& x, int t) {
+    const Vec3 a = Eigen::Map<const Vec3>(&x[9 * t]), b = Eigen::Map<const Vec3>(&x[9 * t + 3]),
+               c = Eigen::Map<const Vec3>(&x[9 * t + 6]);
+    return 0.5 * (b - a).cross(c - a).norm() / 0.005;
+  };
+  ASSERT_NEAR(areaRatio(start, 0), 0.05, 1e-12);
+  ASSERT_NEAR(areaRatio(start, 1), 0.5, 1e-12);
+  const StrainTriangleRest* members[2] = {&rest[0], &rest[1]};
+  const GreenStrainBatch batch = makeGreenStrainBatch(members, 2);
+  for (const double floor : {0.0, 0.25}) {
+    const GreenStrainSubstep substep{1e300, 1e300, 0.0, 0.0, floor};
+    std::vector<double> x = start, impulse(18, 0.0);
+    BatchLambda lambda = {};
+    solveGreenStrainBatch<false>(batch, substep, x.data(), start.data(), inverse_masses.data(), lambda,
+                                 impulse.data());
+    if (floor == 0.0) {
+      EXPECT_NEAR(areaRatio(x, 0), 0.05, 1e-9);  // without the floor nothing resists the shear here
+      continue;
+    }
+    // One linearised projection of |e1 x e2|, which is quadratic in the positions: close to the floor.
+    EXPECT_NEAR(areaRatio(x, 0), 0.25, 0.01);
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(x[i], start[i]) << "the held corner moved";
+    EXPECT_GT(Eigen::Map<const Vec3>(&impulse[0]).norm(), 0.0);
+    // The lift is along the triangle's plane (the normal's gradient lies in it), so z stays 0.
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(x[3 * k + 2], 0.0, 1e-15);
+    // (The switched-off strain constraints still move it by about 1e-300.)
+    for (int i = 9; i < 18; ++i) EXPECT_NEAR(x[i], start[i], 1e-12) << "triangle 1 is above the floor";
+  }
+}
+
 }  // namespace
 }  // namespace sbd_cloth
