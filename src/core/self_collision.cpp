@@ -751,6 +751,17 @@ void SelfCollision::refit() {
   const double horizon = horizon_end_ - step_start_, from = step_start_ - origin_time_;
   vertex_motion_.resize(rest_positions_.size());
   query_positions_.resize(rest_positions_.size());
+  // Room for every leaf's boxes, reserved at the first refit (so that a disabled self-collision holds none)
+  // and not touched until used: stepping does not allocate, and the memory in use grows with the leaves
+  // visited.
+  if (leaf_boxes_.size() != nodes_.size()) {
+    leaf_boxes_.assign(nodes_.size(), LeafBoxes{});
+    triangle_motion_.reserve(ordered_triangle_vertices_.size());
+    edge_motion_.reserve(owned_edge_vertices_.size());
+  }
+  triangle_motion_.clear();
+  edge_motion_.clear();
+  ++refits_;
   for (std::size_t v = 0; v < rest_positions_.size(); ++v) {
     const Vec3 start = predicted(static_cast<int>(v), step_start_);
     query_positions_[v] = start;
@@ -930,30 +941,38 @@ bool SelfCollision::conesWithin(const Vec3& axis_a, double angle_a, const Vec3& 
 // Every vertex owned by one leaf against every triangle of the other (both ways), and every edge owned by one
 // against every edge owned by the other; within one leaf, its own vertices against its triangles and its edge
 // pairs once.
+void SelfCollision::leafBoxes(int leaf) {
+  LeafBoxes& cached = leaf_boxes_[leaf];
+  if (cached.refit == refits_) return;
+  cached.refit = refits_;
+  cached.triangles = static_cast<int>(triangle_motion_.size());
+  cached.edges = static_cast<int>(edge_motion_.size());
+  const Node& node = nodes_[leaf];
+  for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
+    const Triangle& tri = ordered_triangle_vertices_[k];
+    MotionBox box = vertex_motion_[tri[0]];
+    box.add(vertex_motion_[tri[1]]);
+    box.add(vertex_motion_[tri[2]]);
+    triangle_motion_.push_back(box);
+  }
+  for (int i = node.edge_begin; i < node.edge_end; ++i) {
+    const Edge& edge = owned_edge_vertices_[i];
+    MotionBox box = vertex_motion_[edge.a];
+    box.add(vertex_motion_[edge.b]);
+    edge_motion_.push_back(box);
+  }
+}
+
 void SelfCollision::leafPairs(int a, int b) {
   const Node &x = nodes_[a], &y = nodes_[b];
-  // The primitives' motion boxes, once per leaf pair rather than once per primitive pair.
-  MotionBox x_triangles[kLeafTriangles], y_triangles[kLeafTriangles];
-  MotionBox x_edges[3 * kLeafTriangles], y_edges[3 * kLeafTriangles];
-  auto boxes = [this](const Node& node, MotionBox* triangle_boxes, MotionBox* edge_boxes) {
-    for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
-      const Triangle& tri = triangles_[ordered_triangles_[k]];
-      MotionBox& box = triangle_boxes[k - node.triangle_begin];
-      box = vertex_motion_[tri[0]];
-      box.add(vertex_motion_[tri[1]]);
-      box.add(vertex_motion_[tri[2]]);
-    }
-    for (int i = node.edge_begin; i < node.edge_end; ++i) {
-      const Edge& edge = edges_[owned_edges_[i]];
-      MotionBox& box = edge_boxes[i - node.edge_begin];
-      box = vertex_motion_[edge.a];
-      box.add(vertex_motion_[edge.b]);
-    }
-  };
-  boxes(x, x_triangles, x_edges);
-  if (a != b) boxes(y, y_triangles, y_edges);
-  const MotionBox* y_triangle_boxes = a != b ? y_triangles : x_triangles;
-  const MotionBox* y_edge_boxes = a != b ? y_edges : x_edges;
+  // The primitives' motion boxes, once per leaf and refit rather than once per primitive pair (both leaves
+  // first: appending may move the arrays).
+  leafBoxes(a);
+  leafBoxes(b);
+  const MotionBox* x_triangles = triangle_motion_.data() + leaf_boxes_[a].triangles;
+  const MotionBox* x_edges = edge_motion_.data() + leaf_boxes_[a].edges;
+  const MotionBox* y_triangle_boxes = triangle_motion_.data() + leaf_boxes_[b].triangles;
+  const MotionBox* y_edge_boxes = edge_motion_.data() + leaf_boxes_[b].edges;
   // Two different leaves: only the primitives of each that can reach the other leaf's box take part. A
   // primitive apart from the whole leaf is apart from each of its primitives (apart() is monotone in the
   // boxes, and a leaf's box holds every primitive of it that is not torn), so the candidates and their order

@@ -143,6 +143,8 @@ class SelfCollision {
   void findCandidates(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities,
                       double start_time, const std::vector<int>& vertices);
   void refit();
+  /// The leaf's triangle and owned-edge motion boxes at the latest refit (computed on first use).
+  void leafBoxes(int leaf);
   void selfPairs(int node);
   void nodePairs(int a, int b);
   void leafPairs(int a, int b);
@@ -271,6 +273,16 @@ class SelfCollision {
   // Times are in s since construction (step_start_: the current step's start).
   std::vector<Vec3> origin_, velocity_, acceleration_;
   std::vector<MotionBox> vertex_motion_;        // per vertex, at the latest refit's query time
+  // The motion boxes of each leaf's triangles and owned edges, computed at the leaf's first leaf pair after a
+  // refit (leafBoxes()) rather than at every pair: a leaf of a curved cloth takes part in about ten. Appended
+  // per leaf, so that the memory in use grows with the leaves visited, not with the mesh.
+  std::vector<MotionBox> triangle_motion_, edge_motion_;
+  struct LeafBoxes {
+    std::uint64_t refit = 0;       // the refit they were computed at (0: never)
+    int triangles = 0, edges = 0;  // offsets into triangle_motion_ and edge_motion_
+  };
+  std::vector<LeafBoxes> leaf_boxes_;  // per node
+  std::uint64_t refits_ = 0;
   std::vector<Vec3> query_positions_;           // per vertex: on its path at that time
   std::vector<Vec3> end_positions_;             // per vertex: at the horizon's end
   double origin_time_ = 0.0, horizon_end_ = 0.0, step_start_ = 0.0, last_step_ = 0.0, last_dt_ = 0.0;
