@@ -340,6 +340,11 @@ BenchResult medianOf(std::vector<BenchResult> runs) {
   return runs[runs.size() / 2];
 }
 
+/// The engine's name in the text table: sbd_sc for sbd_cloth with self-collision.
+std::string displayName(const BenchResult& r) {
+  return r.engine == "sbd_cloth" && r.self_collision ? "sbd_sc" : r.engine;
+}
+
 void printResult(const BenchOptions& bench, const BenchResult& r) {
   if (bench.json) {
     const bool sbd = r.engine.rfind("sbd_cloth", 0) == 0;
@@ -365,7 +370,7 @@ void printResult(const BenchOptions& bench, const BenchResult& r) {
         1e6 * r.median_ms / (static_cast<double>(r.vertices) * r.substeps), r.median_cpu_ms);
   } else {
     const std::string levels = std::to_string(r.levels.loose) + "/" + std::to_string(r.levels.tight);
-    const std::string engine = r.engine == "sbd_cloth" && r.self_collision ? "sbd_sc" : r.engine;
+    const std::string engine = displayName(r);
     std::printf("%-9s %6d %7d %9zu %10zu %12zu %9zu %7s %14.3f %11.3f %12.4f %11d %8d\n", engine.c_str(), r.n,
                 r.threads, r.vertices, r.triangles, r.constraints, r.bending_constraints, levels.c_str(),
                 r.median_ms, r.min_ms, r.final_metrics.max_stretch, r.final_metrics.degenerate_triangles,
@@ -456,16 +461,23 @@ int main(int argc, char** argv) {
                     n, ratio, bench.threads[t]);
       }
     }
-    for (std::size_t t = 1; t < sbd.size(); ++t) {
-      const double scaling = sbd[0].median_ms / sbd[t].median_ms;
-      if (bench.json) {
-        std::printf(
-            "{\"engine\": \"scaling\", \"n\": %d, \"threads\": %d, \"over_threads\": %d, "
-            "\"speedup\": %.4f}\n",
-            n, sbd[t].threads, sbd[0].threads, scaling);
-      } else {
-        std::printf("%-9s %6d   %d threads are %.2fx as fast as %d\n", "scaling", n, sbd[t].threads, scaling,
-                    sbd[0].threads);
+    // The scaling of each engine that ran (with and without self-collision), named: the two scale differently
+    // (self-collision runs on one thread).
+    for (const auto* runs : {&on_runs, &off_runs}) {
+      if ((*runs)[0].empty()) continue;
+      const BenchResult first = medianOf((*runs)[0]);
+      for (std::size_t t = 1; t < runs->size(); ++t) {
+        const BenchResult other = medianOf((*runs)[t]);
+        const double scaling = first.median_ms / other.median_ms;
+        if (bench.json) {
+          std::printf(
+              "{\"engine\": \"scaling\", \"self_collision\": %s, \"n\": %d, \"threads\": %d, "
+              "\"over_threads\": %d, \"speedup\": %.4f}\n",
+              other.self_collision ? "true" : "false", n, other.threads, first.threads, scaling);
+        } else {
+          std::printf("%-9s %6d   %s: %d threads are %.2fx as fast as %d\n", "scaling", n,
+                      displayName(other).c_str(), other.threads, scaling, first.threads);
+        }
       }
     }
     if (bullet_runs.empty()) continue;
@@ -475,14 +487,13 @@ int main(int argc, char** argv) {
     const double stretch_ratio = bullet.final_metrics.max_stretch / sbd[0].final_metrics.max_stretch;
     if (bench.json) {
       std::printf(
-          "{\"engine\": \"ratio\", \"n\": %d, \"bullet_ms_over_sbd_cloth_ms\": %.4f, "
-          "\"bullet_stretch_over_sbd_cloth_stretch\": %.4f}\n",
-          n, speedup, stretch_ratio);
+          "{\"engine\": \"ratio\", \"self_collision\": %s, \"n\": %d, \"bullet_ms_over_sbd_cloth_ms\": "
+          "%.4f, \"bullet_stretch_over_sbd_cloth_stretch\": %.4f}\n",
+          sbd[0].self_collision ? "true" : "false", n, speedup, stretch_ratio);
     } else {
-      std::printf(
-          "%-9s %6d   sbd_cloth (%d threads) is %.2fx faster per step; bullet's max stretch is %.2fx "
-          "sbd_cloth's\n",
-          "ratio", n, sbd[0].threads, speedup, stretch_ratio);
+      std::printf("%-9s %6d   %s (%d threads) is %.2fx faster per step; bullet's max stretch is %.2fx %s's\n",
+                  "ratio", n, displayName(sbd[0]).c_str(), sbd[0].threads, speedup, stretch_ratio,
+                  displayName(sbd[0]).c_str());
     }
     std::fflush(stdout);
   }
