@@ -110,31 +110,49 @@ TEST(FoldStops, EveryTriangleWithTwoOrThreeNeighboursHasAStop) {
 // cloth swinging through its own folds had 1 flipped triangle at step 50, and its far corner was still 0.61 m
 // high after 2 s). Before the stops ran after the iterations (and opened the least folded hinge), 1-3
 // triangles were flipped at the worst step: at the pin patch's rim and on the free edge.
-// At 100 x 100 interior triangles used to shear to 7-10 % of their area for a step (1.48-1.80 s): the strain
-// kernel's area floor keeps them at a quarter (green_strain_batch.h).
-TEST(FoldStops, AClothFallingFromACornerFlipsNoTriangleAtAnyStep) {
-  for (const int n : {25, 50, 100}) {
-    GridSpec grid;
-    grid.nx = grid.ny = n;
-    grid.origin = Vec3(0, 0, 1);
-    const ClothMesh mesh = makeGridMesh(grid);
-    SolverOptions options;
-    options.self_collision.enabled = false;
-    ClothSolver solver(mesh, options);
-    solver.pin(0);
-    int worst = 0, worst_step = -1;
-    for (int step = 0; step < 120; ++step) {  // 2 s at 60 Hz
-      const int degenerate = solver.step(1.0 / 60.0).degenerate_triangles;
-      if (degenerate > worst) {
-        worst = degenerate;
-        worst_step = step;
-      }
+/// A grid lying flat at 1 m, pinned at one corner, without self-collision, falls for 2 s: the worst count of
+/// flipped or collapsed triangles over its steps (and the step), and whether it fell (far corner 0.5 m down).
+struct CornerFall {
+  int worst = 0, worst_step = -1;
+  bool fell = false;
+};
+CornerFall fallFromACorner(int n) {
+  GridSpec grid;
+  grid.nx = grid.ny = n;
+  grid.origin = Vec3(0, 0, 1);
+  const ClothMesh mesh = makeGridMesh(grid);
+  SolverOptions options;
+  options.self_collision.enabled = false;
+  ClothSolver solver(mesh, options);
+  solver.pin(0);
+  CornerFall fall;
+  for (int step = 0; step < 120; ++step) {  // 2 s at 60 Hz
+    const int degenerate = solver.step(1.0 / 60.0).degenerate_triangles;
+    if (degenerate > fall.worst) {
+      fall.worst = degenerate;
+      fall.worst_step = step;
     }
-    EXPECT_EQ(worst, 0) << n << " x " << n << ": " << worst << " flipped or collapsed triangles at step "
-                        << worst_step;
-    // It did fall and swing: the far corner is at least half a metre below the pin.
-    EXPECT_LT(solver.positions()[n * n - 1].z(), 1.0 - 0.5);
   }
+  fall.fell = solver.positions()[n * n - 1].z() < 1.0 - 0.5;
+  return fall;
+}
+
+TEST(FoldStops, AClothFallingFromACornerFlipsNoTriangleAtAnyStep) {
+  for (const int n : {25, 50}) {
+    const CornerFall fall = fallFromACorner(n);
+    EXPECT_EQ(fall.worst, 0) << n << " x " << n << ": " << fall.worst
+                             << " flipped or collapsed triangles at step " << fall.worst_step;
+    EXPECT_TRUE(fall.fell) << n << " x " << n;
+  }
+}
+
+// At 100 x 100 interior triangles used to shear to 7-10 % of their area for a step (1.48-1.80 s): the strain
+// kernel's area floor keeps them at a quarter (green_strain_batch.h). A test of its own, so that the
+// sanitizer build (test/native), where it takes 90 s, can leave it out.
+TEST(FoldStops, AHundredByHundredClothFallingFromACornerCollapsesNoTriangle) {
+  const CornerFall fall = fallFromACorner(100);
+  EXPECT_EQ(fall.worst, 0) << fall.worst << " flipped or collapsed triangles at step " << fall.worst_step;
+  EXPECT_TRUE(fall.fell);
 }
 
 // The same fall at the default options, self-collision on: the stops then watch only the triangles beside held

@@ -58,6 +58,9 @@ target_link_options(core_sanitized PUBLIC ${SANITIZERS})
 # The 50 x 50 corner drop (7 s in the catkin build, about 75 s under the sanitizers, half of its suite) runs in
 # the catkin build only: its contacts take the code paths of the fold, crumple and teleport tests, which run here.
 set(test_self_collision_sanitized_arguments --gtest_filter=-SelfCollisionSolver.ClothFallingFromACornerOverItself)
+# Likewise the 100 x 100 corner fall of the fold stops (2.5 s in the catkin build, 90 s under the sanitizers): the
+# 25 x 25 and 50 x 50 falls take the same code paths.
+set(test_fold_stops_sanitized_arguments --gtest_filter=-FoldStops.AHundredByHundredClothFallingFromACornerCollapsesNoTriangle)
 foreach(core_test test_mesh test_topology test_strain_triangle test_obstacles test_moving_obstacles test_metrics test_solver
                   test_bending test_extremes test_self_collision test_bending_rigidity
                   test_fold_stops)
