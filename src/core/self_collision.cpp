@@ -938,9 +938,6 @@ bool SelfCollision::conesWithin(const Vec3& axis_a, double angle_a, const Vec3& 
   return spare >= M_PI || axis_a.dot(axis_b) >= std::cos(spare);
 }
 
-// Every vertex owned by one leaf against every triangle of the other (both ways), and every edge owned by one
-// against every edge owned by the other; within one leaf, its own vertices against its triangles and its edge
-// pairs once.
 void SelfCollision::leafBoxes(int leaf) {
   LeafBoxes& cached = leaf_boxes_[leaf];
   if (cached.refit == refits_) return;
@@ -963,6 +960,9 @@ void SelfCollision::leafBoxes(int leaf) {
   }
 }
 
+// Every vertex owned by one leaf against every triangle of the other (both ways), and every edge owned by one
+// against every edge owned by the other; within one leaf, its own vertices against its triangles and its edge
+// pairs once.
 void SelfCollision::leafPairs(int a, int b) {
   const Node &x = nodes_[a], &y = nodes_[b];
   // The primitives' motion boxes, once per leaf and refit rather than once per primitive pair (both leaves
