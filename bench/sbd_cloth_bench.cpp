@@ -471,9 +471,9 @@ int main(int argc, char** argv) {
         const double scaling = first.median_ms / other.median_ms;
         if (bench.json) {
           std::printf(
-              "{\"engine\": \"scaling\", \"self_collision\": %s, \"n\": %d, \"threads\": %d, "
+              "{\"engine\": \"scaling\", \"n\": %d, \"self_collision\": %s, \"threads\": %d, "
               "\"over_threads\": %d, \"speedup\": %.4f}\n",
-              other.self_collision ? "true" : "false", n, other.threads, first.threads, scaling);
+              n, other.self_collision ? "true" : "false", other.threads, first.threads, scaling);
         } else {
           std::printf("%-9s %6d   %s: %d threads are %.2fx as fast as %d\n", "scaling", n,
                       displayName(other).c_str(), other.threads, scaling, first.threads);
@@ -487,9 +487,9 @@ int main(int argc, char** argv) {
     const double stretch_ratio = bullet.final_metrics.max_stretch / sbd[0].final_metrics.max_stretch;
     if (bench.json) {
       std::printf(
-          "{\"engine\": \"ratio\", \"self_collision\": %s, \"n\": %d, \"bullet_ms_over_sbd_cloth_ms\": "
+          "{\"engine\": \"ratio\", \"n\": %d, \"self_collision\": %s, \"bullet_ms_over_sbd_cloth_ms\": "
           "%.4f, \"bullet_stretch_over_sbd_cloth_stretch\": %.4f}\n",
-          sbd[0].self_collision ? "true" : "false", n, speedup, stretch_ratio);
+          n, sbd[0].self_collision ? "true" : "false", speedup, stretch_ratio);
     } else {
       std::printf("%-9s %6d   %s (%d threads) is %.2fx faster per step; bullet's max stretch is %.2fx %s's\n",
                   "ratio", n, displayName(sbd[0]).c_str(), sbd[0].threads, speedup, stretch_ratio,
