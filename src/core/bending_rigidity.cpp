@@ -346,7 +346,7 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
     // Rows are independent (each reads x_start and row_sums_, writes its own x[v] or held_impulse[v]), so the
     // chunks may run on any threads in any order: the same bits for every thread count. 13 % of a one-thread
     // 100 x 100 step ran here serially before (perf, docs/results.md "Speed").
-    if (parallel && parallel->threads() > 1) {
+    if (parallel) {
       parallel->forChunks(rows, kRowsPerChunk,
                           [&](std::size_t, std::size_t begin, std::size_t end) { rowRange(begin, end); });
     } else {

@@ -145,7 +145,7 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope,
     normal[3 * t + 1] = u2 * v0 - u0 * v2;
     normal[3 * t + 2] = u0 * v1 - u1 * v0;
   };
-  if (everywhere && parallel && parallel->threads() > 1) {
+  if (everywhere && parallel) {
     // Fixed chunks (the bounds do not depend on the thread count); each triangle writes its own normal.
     parallel->forChunks(count, kTrianglesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
       for (std::size_t t = begin; t < end; ++t) computeNormal(t);

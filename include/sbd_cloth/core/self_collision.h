@@ -75,10 +75,6 @@ class SelfCollision {
   std::size_t edgeEdgeCandidates() const { return edge_edge_.size(); }
   /// Broad-phase builds since construction.
   int broadPhaseBuilds() const { return builds_; }
-  /// Exact pair tests spent in the current step, and whether its budget ran out (the rest of the step then
-  /// keeps the candidates found so far).
-  long pairTests() const { return pair_tests_; }
-  bool budgetExhausted() const { return exhausted_; }
   /// Mesh edges found piercing a candidate triangle at the latest beginStep() (the cloth got through itself;
   /// counted once from each end that is a candidate of the triangle). The contacts among their vertices and
   /// their triangles' are not resolved in that step, so that the cloth's own forces can pull it back
