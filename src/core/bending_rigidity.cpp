@@ -1,10 +1,11 @@
 #include <sbd_cloth/core/bending_rigidity.h>
 
 #include <Eigen/Dense>
-
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
 #include <unordered_map>
 
 namespace sbd_cloth {
@@ -14,162 +15,227 @@ namespace {
 /// 100 x 100; each about 0.1 ms of work per substep, well above a task's overhead).
 constexpr std::size_t kRowsPerChunk = 1024;
 
+/// One element's sizes, bounded on any mesh: a triangle's own 3 hinged edges and the 2 outer edges of each of
+/// the 3 triangles across them; its 3 corners, the 3 vertices across, and the 6 beyond those triangles' outer
+/// edges. Fixed capacities keep the 124,000 fits of a 250 x 250 cloth off the heap.
+constexpr int kMaxHinges = RigidityElementRows::kMaxHinges;
+constexpr int kMaxStencil = RigidityElementRows::kMaxStencil;
+using HingeRows = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, kMaxHinges, 3>;
+
+constexpr std::uint32_t kNoTriangle = ~std::uint32_t{0};
+
+/// An undirected edge's key: its smaller vertex index in the upper half.
+std::uint64_t edgeKey(VertexIndex a, VertexIndex b) {
+  return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint64_t>(std::max(a, b));
+}
+
 /// cot of the angle between a and b (0 for a degenerate corner).
 double cotangent(const Vec3& a, const Vec3& b) {
   const double sine = a.cross(b).norm();
   return sine > 0.0 ? a.dot(b) / sine : 0.0;
 }
 
-}  // namespace
+/// The hinged edges of one triangle's element and its stencil: topology only.
+struct ElementHinges {
+  int hinge_count = 0;
+  std::array<std::uint64_t, kMaxHinges> edge;                 // edgeKey of the hinged edge
+  std::array<std::array<VertexIndex, 4>, kMaxHinges> vertex;  // Bergou et al.'s x0, x1 (the edge), x2, x3
+  std::array<std::array<int, 4>, kMaxHinges> slot;            // each vertex's stencil entry
+  int stencil_count = 0;
+  std::array<VertexIndex, kMaxStencil> stencil;
+};
 
-BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topology) {
-  (void)topology;
-  const std::vector<Vec3>& p = mesh.positions;
-  // The triangles of every edge (the first two, in triangle order, and how many): a hash map, since the
-  // elements below look edges up about 20 times per triangle (an ordered map of vectors took a large part of
-  // the start-up at 250 x 250).
-  struct EdgeTriangles {
-    std::size_t first[2] = {0, 0};
-    std::size_t count = 0;
-    std::size_t size() const { return count; }
-    std::size_t operator[](int k) const { return first[k]; }
+/// The hinges whose relations fit triangle ti's II: its own hinged edges and those of the triangles across
+/// them (up to 9), and their vertices in stencil order. `across_edge[t][k]`: the triangle across edge k of
+/// t, kNoTriangle unless that edge has exactly two.
+ElementHinges gatherHinges(std::size_t ti, const std::vector<Triangle>& triangles,
+                           const std::vector<std::array<std::uint32_t, 3>>& across_edge) {
+  ElementHinges element;
+  std::array<std::array<std::uint32_t, 2>, kMaxHinges> hinge_triangles;  // in triangle order
+  auto addHinge = [&](std::uint32_t from, int k) {
+    const std::uint32_t other = across_edge[from][k];
+    if (other == kNoTriangle) return false;
+    const Triangle& o = triangles[from];
+    const std::uint64_t edge = edgeKey(o[k], o[(k + 1) % 3]);
+    const auto end = element.edge.begin() + element.hinge_count;
+    if (std::find(element.edge.begin(), end, edge) != end) return false;
+    element.edge[element.hinge_count] = edge;
+    hinge_triangles[element.hinge_count++] = {std::min(from, other), std::max(from, other)};
+    return true;
   };
-  std::unordered_map<std::uint64_t, EdgeTriangles> edge_triangles;
-  edge_triangles.reserve(3 * mesh.triangles.size());
-  auto key = [](VertexIndex a, VertexIndex b) {
-    return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint64_t>(std::max(a, b));
-  };
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-    for (int k = 0; k < 3; ++k) {
-      EdgeTriangles& sharing = edge_triangles[key(mesh.triangles[t][k], mesh.triangles[t][(k + 1) % 3])];
-      if (sharing.count < 2) sharing.first[sharing.count] = t;
-      ++sharing.count;
-    }
+  std::array<std::uint32_t, 3> across;
+  int across_count = 0;
+  for (int k = 0; k < 3; ++k) {
+    if (addHinge(static_cast<std::uint32_t>(ti), k)) across[across_count++] = across_edge[ti][k];
   }
-  const auto triangles_of = [&](std::uint64_t edge) -> const EdgeTriangles& { return edge_triangles.at(edge); };
-  auto opposite = [&](std::size_t t, VertexIndex a, VertexIndex b) {
-    for (VertexIndex v : mesh.triangles[t]) {
+  for (int i = 0; i < across_count; ++i) {
+    for (int k = 0; k < 3; ++k) addHinge(across[i], k);
+  }
+  auto opposite = [&](std::uint32_t t, VertexIndex a, VertexIndex b) {
+    for (VertexIndex v : triangles[t]) {
       if (v != a && v != b) return v;
     }
     return a;
   };
-  // Room for a regular mesh's elements (a stencil of 12 vertices and 9 rows per triangle), so that the arrays
-  // (108 MB of coefficients at 250 x 250) are not copied as they grow; pages that stay unused are never touched.
-  elements_.reserve(mesh.triangles.size());
-  stencil_.reserve(12 * mesh.triangles.size());
-  scale_.reserve(9 * mesh.triangles.size());
-  coefficient_.reserve(9 * 12 * mesh.triangles.size());
-  for (std::size_t ti = 0; ti < mesh.triangles.size(); ++ti) {
+  auto slot = [&](VertexIndex v) {
+    const auto end = element.stencil.begin() + element.stencil_count;
+    const auto found = std::find(element.stencil.begin(), end, v);
+    if (found != end) return static_cast<int>(found - element.stencil.begin());
+    element.stencil[element.stencil_count] = v;
+    return element.stencil_count++;
+  };
+  for (int h = 0; h < element.hinge_count; ++h) {
+    const VertexIndex a = static_cast<VertexIndex>(element.edge[h] >> 32);
+    const VertexIndex b = static_cast<VertexIndex>(element.edge[h] & 0xffffffffu);
+    element.vertex[h] = {a, b, opposite(hinge_triangles[h][0], a, b), opposite(hinge_triangles[h][1], a, b)};
+    for (int i = 0; i < 4; ++i) element.slot[h][i] = slot(element.vertex[h][i]);
+  }
+  return element;
+}
+
+/// Fits triangle t's rows (RigidityElement) to its hinges on the rest positions p: false, with no rows, where
+/// the relations are singular. The same inputs give the same bits, which is what lets the matrix rows be
+/// assembled again from fits made on demand.
+bool fitRows(const Triangle& t, const ElementHinges& hinges, const std::vector<Vec3>& p,
+             RigidityElementRows* rows_out) {
+  RigidityElementRows& out = *rows_out;
+  out.row_count = 0;
+  const Vec3 u = p[t[1]] - p[t[0]];
+  const Vec3 normal = u.cross(p[t[2]] - p[t[0]]);
+  const double area = 0.5 * normal.norm();
+  if (!(area > 0.0)) return false;
+  // The triangle's plane frame: 2D rest coordinates of any stencil vertex.
+  const Vec3 axis1 = u.normalized(), axis2 = normal.normalized().cross(axis1);
+  auto plane = [&](VertexIndex v) {
+    const Vec3 d = p[v] - p[t[0]];
+    return Vec2(d.dot(axis1), d.dot(axis2));
+  };
+  // Relation of hinge e: <(P_11 / 2, P_22 / 2, P_12), II> = sum_i K_i x_i.
+  const int hinge_count = hinges.hinge_count;
+  HingeRows rows(hinge_count, 3);
+  std::array<std::array<double, 4>, kMaxHinges> hinge_weights;
+  for (int h = 0; h < hinge_count; ++h) {
+    const std::array<VertexIndex, 4>& vertex = hinges.vertex[h];
+    // Bergou et al. 2006, eq. 7 notation: edge x0-x1, opposite x2 and x3.
+    const Vec3 &x0 = p[vertex[0]], &x1 = p[vertex[1]], &x2 = p[vertex[2]], &x3 = p[vertex[3]];
+    const Vec3 edge = x1 - x0;
+    const double c01 = cotangent(edge, x2 - x0), c02 = cotangent(edge, x3 - x0);
+    const double c03 = cotangent(-edge, x2 - x1), c04 = cotangent(-edge, x3 - x1);
+    hinge_weights[h] = {c03 + c04, c01 + c02, -c01 - c03, -c02 - c04};
+    Eigen::Matrix2d moment = Eigen::Matrix2d::Zero();  // P_e = sum_i K_i p_i p_i^T
+    for (int i = 0; i < 4; ++i) {
+      const Vec2 q = plane(vertex[i]);
+      moment += hinge_weights[h][i] * q * q.transpose();
+    }
+    rows.row(h) << 0.5 * moment(0, 0), 0.5 * moment(1, 1), moment(0, 1);
+  }
+  // II = (R^T R)^-1 R^T v. The residual v - R II (zero for a quadratic patch) in an orthonormal basis of its
+  // (H - 3)-dimensional space, the orthogonal complement of R's columns: the last H - 3 columns of R's
+  // Householder Q. (Any orthonormal basis gives the same element energy and matrix K, whose residual part is
+  // W^T (I - R (R^T R)^-1 R^T) W; the eigenvectors of that projector, used before, cost 5 times as much.)
+  const Eigen::Matrix3d normal_matrix = rows.transpose() * rows;
+  const Eigen::FullPivLU<Eigen::Matrix3d> lu(normal_matrix);
+  const double size = normal_matrix.cwiseAbs().maxCoeff();
+  if (!lu.isInvertible() || std::abs(lu.determinant()) < 1e-12 * size * size * size) return false;
+  const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxHinges> fit = lu.inverse() * rows.transpose();
+  const Eigen::HouseholderQR<HingeRows> qr(rows);
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxHinges, kMaxHinges> q =
+      qr.householderQ();
+  const int residual_count = hinge_count - 3;
+  out.row_count = 3 + residual_count;
+  // Rows: II_11, II_22, II_12, then the residuals. A residual is a hinge measure (m * 1/m^2 * m^2 = m); the
+  // weight kResidualWeight / A^2 gives it II's units, so that its energy G/2 A |r|^2 / A^2 is of the size of
+  // the curvature energy of a non-smooth pattern with hinges of that size.
+  constexpr double kResidualWeight = 1.0;
+  out.scale[0] = out.scale[1] = std::sqrt(area);
+  out.scale[2] = std::sqrt(2.0 * area);
+  for (int j = 0; j < residual_count; ++j) out.scale[3 + j] = std::sqrt(kResidualWeight / area);
+  const int m = hinges.stencil_count;
+  std::fill(out.coefficient.begin(), out.coefficient.begin() + out.row_count * m, 0.0);
+  for (int h = 0; h < hinge_count; ++h) {
+    for (int i = 0; i < 4; ++i) {
+      const int entry = hinges.slot[h][i];
+      const double weight = hinge_weights[h][i];
+      for (int r = 0; r < 3; ++r) out.coefficient[r * m + entry] += fit(r, h) * weight;
+      for (int j = 0; j < residual_count; ++j) out.coefficient[(3 + j) * m + entry] += q(h, 3 + j) * weight;
+    }
+  }
+  return true;
+}
+
+/// Row i of an element's own matrix, sum over its rows k of scale_k^2 a_ki a_k: the one expression the
+/// constructor and assembleRow() both sum, so that their entries agree to the bit.
+void elementMatrixRow(const RigidityElementRows& rows, int m, int i, double* term) {
+  std::fill(term, term + m, 0.0);
+  for (int k = 0; k < rows.row_count; ++k) {
+    const double* a = rows.coefficient.data() + k * m;
+    const double s2_ai = rows.scale[k] * rows.scale[k] * a[i];
+    for (int j = 0; j < m; ++j) term[j] += s2_ai * a[j];
+  }
+}
+
+}  // namespace
+
+// The rows of each element are not kept: at 250 x 250 they were 107 MB (108 coefficients per triangle), and
+// on this machine first touching that much memory took 0.3 s of the start-up. The constructor fits each
+// element once and adds its own matrix into K; setHeld(), energy() and the iterated solve fit again the
+// elements they need (the same inputs, the same bits).
+BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topology)
+    : rest_positions_(mesh.positions), triangles_(mesh.triangles) {
+  (void)topology;
+  const std::vector<Vec3>& p = mesh.positions;
+  const std::size_t triangle_count = mesh.triangles.size();
+  // The triangle across each edge of every triangle (kNoTriangle unless the edge has exactly two), from a
+  // hash map of the triangles of every edge (an ordered map of vectors took a large part of the start-up at
+  // 250 x 250, and looking each hinge up in the hash map, about 20 times per triangle, 15 % of it).
+  across_edge_.resize(triangle_count);
+  {
+    struct EdgeTriangles {
+      std::uint32_t first[2] = {0, 0};
+      std::uint32_t count = 0;
+    };
+    std::unordered_map<std::uint64_t, EdgeTriangles> edge_triangles;
+    edge_triangles.reserve(3 * triangle_count);
+    std::vector<std::array<EdgeTriangles*, 3>> sides(triangle_count);
+    for (std::size_t t = 0; t < triangle_count; ++t) {
+      for (int k = 0; k < 3; ++k) {
+        EdgeTriangles& sharing =
+            edge_triangles[edgeKey(mesh.triangles[t][k], mesh.triangles[t][(k + 1) % 3])];
+        if (sharing.count < 2) sharing.first[sharing.count] = static_cast<std::uint32_t>(t);
+        ++sharing.count;
+        sides[t][k] = &sharing;  // unordered_map never moves its elements
+      }
+    }
+    for (std::size_t t = 0; t < triangle_count; ++t) {
+      for (int k = 0; k < 3; ++k) {
+        const EdgeTriangles& sharing = *sides[t][k];
+        across_edge_[t][k] = sharing.count != 2      ? kNoTriangle
+                             : sharing.first[0] == t ? sharing.first[1]
+                                                     : sharing.first[0];
+      }
+    }
+  }
+  // The elements and their stencils first (topology only, and each triangle's area), so that K's pattern is
+  // known before any element is fitted.
+  elements_.reserve(triangle_count);
+  stencil_.reserve(kMaxStencil * triangle_count);
+  for (std::size_t ti = 0; ti < triangle_count; ++ti) {
     const Triangle& t = mesh.triangles[ti];
-    const Vec3 u = p[t[1]] - p[t[0]];
-    const Vec3 normal = u.cross(p[t[2]] - p[t[0]]);
-    const double area = 0.5 * normal.norm();
-    if (!(area > 0.0)) continue;
-    // The triangle's plane frame: 2D rest coordinates of any stencil vertex.
-    const Vec3 axis1 = u.normalized(), axis2 = normal.normalized().cross(axis1);
-    auto plane = [&](VertexIndex v) {
-      const Vec3 d = p[v] - p[t[0]];
-      return Vec2(d.dot(axis1), d.dot(axis2));
-    };
-    // The hinged edges whose relations fit this triangle's II: its own and those of the triangles across
-    // them (up to 9).
-    std::vector<std::uint64_t> hinges;
-    std::vector<std::size_t> across;
-    for (int k = 0; k < 3; ++k) {
-      const EdgeTriangles& sharing = triangles_of(key(t[k], t[(k + 1) % 3]));
-      if (sharing.size() != 2) continue;
-      hinges.push_back(key(t[k], t[(k + 1) % 3]));
-      across.push_back(sharing[0] == ti ? sharing[1] : sharing[0]);
-    }
-    {
-      for (std::size_t other : across) {
-        const Triangle& o = mesh.triangles[other];
-        for (int k = 0; k < 3; ++k) {
-          const auto edge = key(o[k], o[(k + 1) % 3]);
-          if (triangles_of(edge).size() == 2 && std::find(hinges.begin(), hinges.end(), edge) == hinges.end())
-            hinges.push_back(edge);
-        }
-      }
-    }
-    if (hinges.size() < 3) continue;
-    // Relation of hinge e: <(P_11 / 2, P_22 / 2, P_12), II> = sum_i K_i x_i.
-    std::vector<VertexIndex> stencil;
-    auto slot = [&](VertexIndex v) {
-      const auto found = std::find(stencil.begin(), stencil.end(), v);
-      if (found != stencil.end()) return static_cast<int>(found - stencil.begin());
-      stencil.push_back(v);
-      return static_cast<int>(stencil.size() - 1);
-    };
-    Eigen::MatrixXd rows(hinges.size(), 3);
-    std::vector<std::vector<std::pair<int, double>>> hinge_weights(hinges.size());
-    for (std::size_t h = 0; h < hinges.size(); ++h) {
-      const VertexIndex a = static_cast<VertexIndex>(hinges[h] >> 32);
-      const VertexIndex b = static_cast<VertexIndex>(hinges[h] & 0xffffffffu);
-      const EdgeTriangles& sharing = triangles_of(hinges[h]);
-      // Bergou et al. 2006, eq. 7 notation: edge x0-x1, opposite x2 and x3.
-      const VertexIndex o0 = opposite(sharing[0], a, b), o1 = opposite(sharing[1], a, b);
-      const Vec3 &x0 = p[a], &x1 = p[b], &x2 = p[o0], &x3 = p[o1];
-      const Vec3 edge = x1 - x0;
-      const double c01 = cotangent(edge, x2 - x0), c02 = cotangent(edge, x3 - x0);
-      const double c03 = cotangent(-edge, x2 - x1), c04 = cotangent(-edge, x3 - x1);
-      const VertexIndex vertex[4] = {a, b, o0, o1};
-      const double weight[4] = {c03 + c04, c01 + c02, -c01 - c03, -c02 - c04};
-      Eigen::Matrix2d moment = Eigen::Matrix2d::Zero();  // P_e = sum_i K_i p_i p_i^T
-      for (int i = 0; i < 4; ++i) {
-        const Vec2 q = plane(vertex[i]);
-        moment += weight[i] * q * q.transpose();
-        hinge_weights[h].push_back({slot(vertex[i]), weight[i]});
-      }
-      rows.row(h) << 0.5 * moment(0, 0), 0.5 * moment(1, 1), moment(0, 1);
-    }
-    // II = (R^T R)^-1 R^T v; the residual v - R II (zero for a quadratic patch) in an orthonormal basis of
-    // its (H - 3)-dimensional space.
-    const Eigen::Matrix3d normal_matrix = rows.transpose() * rows;
-    const Eigen::FullPivLU<Eigen::Matrix3d> lu(normal_matrix);
-    const double size = normal_matrix.cwiseAbs().maxCoeff();
-    if (!lu.isInvertible() || std::abs(lu.determinant()) < 1e-12 * size * size * size) continue;
-    const Eigen::MatrixXd fit = lu.inverse() * rows.transpose();  // 3 x H
-    const int hinge_count = static_cast<int>(hinges.size());
-    const Eigen::MatrixXd projector =
-        Eigen::MatrixXd::Identity(hinge_count, hinge_count) - rows * fit;  // onto the residual space
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(0.5 * (projector + projector.transpose()));
-    std::vector<Eigen::VectorXd> residual_rows;
-    for (int k = 0; k < hinge_count; ++k) {
-      if (eigen.eigenvalues()[k] > 0.5) residual_rows.push_back(eigen.eigenvectors().col(k));
-    }
+    if (!(0.5 * (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]).norm() > 0.0)) continue;
+    const ElementHinges hinges = gatherHinges(ti, triangles_, across_edge_);
+    if (hinges.hinge_count < 3) continue;
     RigidityElement element;
     element.first_vertex = static_cast<std::uint32_t>(stencil_.size());
-    element.vertex_count = static_cast<std::uint32_t>(stencil.size());
-    element.first_row = static_cast<std::uint32_t>(scale_.size());
-    element.row_count = static_cast<std::uint32_t>(3 + residual_rows.size());
-    element.first_coefficient = static_cast<std::uint32_t>(coefficient_.size());
-    // Rows: II_11, II_22, II_12, then the residuals. A residual is a hinge measure (m * 1/m^2 * m^2 = m); the
-    // weight kResidualWeight / A^2 gives it II's units, so that its energy G/2 A |r|^2 / A^2 is of the size of
-    // the curvature energy of a non-smooth pattern with hinges of that size.
-    constexpr double kResidualWeight = 1.0;
-    const double scales[3] = {std::sqrt(area), std::sqrt(area), std::sqrt(2.0 * area)};
-    for (int r = 0; r < 3; ++r) scale_.push_back(scales[r]);
-    for (std::size_t j = 0; j < residual_rows.size(); ++j) scale_.push_back(std::sqrt(kResidualWeight / area));
-    std::vector<double> row_coefficients(element.row_count * stencil.size(), 0.0);
-    for (int h = 0; h < hinge_count; ++h) {
-      for (const auto& [index, weight] : hinge_weights[h]) {
-        for (int r = 0; r < 3; ++r) row_coefficients[r * stencil.size() + index] += fit(r, h) * weight;
-        for (std::size_t j = 0; j < residual_rows.size(); ++j) {
-          row_coefficients[(3 + j) * stencil.size() + index] += residual_rows[j][h] * weight;
-        }
-      }
-    }
-    stencil_.insert(stencil_.end(), stencil.begin(), stencil.end());
-    coefficient_.insert(coefficient_.end(), row_coefficients.begin(), row_coefficients.end());
+    element.vertex_count = static_cast<std::uint32_t>(hinges.stencil_count);
+    element.row_count = 0;  // set by the fit below
+    element.triangle = static_cast<std::uint32_t>(ti);
+    stencil_.insert(stencil_.end(), hinges.stencil.begin(), hinges.stencil.begin() + hinges.stencil_count);
     elements_.push_back(element);
-    corners_.push_back({t[0], t[1], t[2]});
   }
   weight_.assign(elements_.size(), 1.0);
-  // Assemble K = sum over rows of scale^2 a a^T, in CSR with each row's columns ascending. The pattern first:
-  // row v holds every vertex that shares an element's stencil with v (from the elements of each vertex, with a
-  // per-vertex mark instead of a set). Then each entry sums its terms in element, row, i, j order. (A map per
-  // row, as before, gave the same matrix bit for bit and took most of the start-up at 250 x 250: 2.3 million
-  // nodes, about 4 s here.)
+  // K in CSR with each row's columns ascending. The pattern first: row v holds every vertex that shares an
+  // element's stencil with v (from the elements of each vertex, with a per-vertex mark instead of a set). (A
+  // map per row, as before, took most of the start-up at 250 x 250: 2.3 million nodes, about 4 s here.)
   const std::size_t n = mesh.vertexCount();
   held_.assign(n, 0);
   std::vector<std::uint32_t>& element_offsets = element_offsets_;
@@ -204,25 +270,27 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
     std::sort(matrix_columns_.begin() + matrix_offsets_[v], matrix_columns_.end());
     matrix_offsets_[v + 1] = static_cast<std::uint32_t>(matrix_columns_.size());
   }
+  // Then the values, element by element in ascending order: each entry adds its elements' terms in that
+  // order, as assembleRow() does. (An element whose fit is singular keeps no rows and adds nothing.)
   matrix_values_.assign(matrix_columns_.size(), 0.0);
-  std::vector<std::uint32_t> entry;  // per element: the CSR index of (stencil i, stencil j)
-  for (const RigidityElement& element : elements_) {
+  RigidityElementRows rows;
+  std::array<double, kMaxStencil> term;
+  std::array<std::uint32_t, kMaxStencil> entry;
+  for (RigidityElement& element : elements_) {
+    const ElementHinges hinges = gatherHinges(element.triangle, triangles_, across_edge_);
+    if (!fitRows(triangles_[element.triangle], hinges, rest_positions_, &rows)) continue;
+    element.row_count = static_cast<std::uint32_t>(rows.row_count);
+    row_count_ += element.row_count;
     const VertexIndex* stencil = stencil_.data() + element.first_vertex;
-    const std::uint32_t m = element.vertex_count;
-    entry.resize(static_cast<std::size_t>(m) * m);
-    for (std::uint32_t i = 0; i < m; ++i) {
+    const int m = static_cast<int>(element.vertex_count);
+    for (int i = 0; i < m; ++i) {
       const auto row_begin = matrix_columns_.begin() + matrix_offsets_[stencil[i]];
       const auto row_end = matrix_columns_.begin() + matrix_offsets_[stencil[i] + 1];
-      for (std::uint32_t j = 0; j < m; ++j)
-        entry[i * m + j] = static_cast<std::uint32_t>(std::lower_bound(row_begin, row_end, stencil[j]) -
-                                                      matrix_columns_.begin());
-    }
-    for (std::uint32_t k = 0; k < element.row_count; ++k) {
-      const double s2 = scale_[element.first_row + k] * scale_[element.first_row + k];
-      const double* a = coefficient_.data() + element.first_coefficient + k * m;
-      for (std::uint32_t i = 0; i < m; ++i) {
-        for (std::uint32_t j = 0; j < m; ++j) matrix_values_[entry[i * m + j]] += s2 * a[i] * a[j];
-      }
+      for (int j = 0; j < m; ++j)
+        entry[j] = static_cast<std::uint32_t>(std::lower_bound(row_begin, row_end, stencil[j]) -
+                                              matrix_columns_.begin());
+      elementMatrixRow(rows, m, i, term.data());
+      for (int j = 0; j < m; ++j) matrix_values_[entry[j]] += term[j];
     }
   }
   row_sums_.assign(n, 0.0);
@@ -231,28 +299,38 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
   }
 }
 
-// The constructor sums the matrix element by element (one pass over the elements, each entry's CSR index
-// found once per element); a row summed here adds the same terms in the same order (element, then row k), so
-// an element back at weight 1 gives the constructor's values to the bit.
-void BendingRigidity::assembleRow(VertexIndex v) {
-  const auto row_begin = matrix_columns_.begin() + matrix_offsets_[v];
-  const auto row_end = matrix_columns_.begin() + matrix_offsets_[v + 1];
+bool BendingRigidity::fitElement(std::size_t e, RigidityElementRows* rows) const {
+  const RigidityElement& element = elements_[e];
+  return fitRows(triangles_[element.triangle], gatherHinges(element.triangle, triangles_, across_edge_),
+                 rest_positions_, rows);
+}
+
+// Row v again, from fits of its elements (`fits`: element index -> its rows, for the elements of the rows
+// being assembled), each entry adding the elements' terms w_e * (row i of the element's matrix) in ascending
+// element order, as the constructor does: a row whose elements are all back at weight 1 has the constructor's
+// values to the bit. `column_entry` (one per vertex) is scratch that maps the row's columns to their CSR
+// entries.
+void BendingRigidity::assembleRow(VertexIndex v, const std::vector<std::uint32_t>& fitted,
+                                  const std::vector<RigidityElementRows>& fits,
+                                  std::vector<std::uint32_t>& column_entry) {
+  for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e)
+    column_entry[matrix_columns_[e]] = e;
   double* values = matrix_values_.data();
   for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) values[e] = 0.0;
+  std::array<double, kMaxStencil> term;
   for (std::uint32_t k = element_offsets_[v]; k < element_offsets_[v + 1]; ++k) {
     const std::uint32_t e = elements_of_[k];
     const RigidityElement& element = elements_[e];
+    if (element.row_count == 0) continue;
+    const RigidityElementRows& rows =
+        fits[std::lower_bound(fitted.begin(), fitted.end(), e) - fitted.begin()];
     const VertexIndex* stencil = stencil_.data() + element.first_vertex;
-    const std::uint32_t m = element.vertex_count;
-    const std::uint32_t i = static_cast<std::uint32_t>(std::find(stencil, stencil + m, v) - stencil);
-    for (std::uint32_t row = 0; row < element.row_count; ++row) {
-      double s2 = scale_[element.first_row + row] * scale_[element.first_row + row];
-      if (weight_[e] != 1.0) s2 *= weight_[e];
-      const double* a = coefficient_.data() + element.first_coefficient + row * m;
-      for (std::uint32_t j = 0; j < m; ++j) {
-        values[std::lower_bound(row_begin, row_end, stencil[j]) - matrix_columns_.begin()] += s2 * a[i] * a[j];
-      }
-    }
+    const int m = static_cast<int>(element.vertex_count);
+    const int i = static_cast<int>(std::find(stencil, stencil + m, v) - stencil);
+    elementMatrixRow(rows, m, i, term.data());
+    // kHeldElementWeight is a power of two, so w_e * term is exact, and 1 * term is term.
+    const double weight = weight_[e];
+    for (int j = 0; j < m; ++j) values[column_entry[stencil[j]]] += weight * term[j];
   }
   row_sums_[v] = 0.0;
   for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) row_sums_[v] += std::abs(values[e]);
@@ -264,7 +342,7 @@ void BendingRigidity::setHeld(VertexIndex v, bool held) {
   std::vector<VertexIndex> rows;
   for (std::uint32_t k = element_offsets_[v]; k < element_offsets_[v + 1]; ++k) {
     const std::uint32_t e = elements_of_[k];
-    const std::array<VertexIndex, 3>& corners = corners_[e];
+    const Triangle& corners = triangles_[elements_[e].triangle];
     if (corners[0] != v && corners[1] != v && corners[2] != v) continue;
     const bool inside = held_[corners[0]] && held_[corners[1]] && held_[corners[2]];
     const double weight = inside ? kHeldElementWeight : 1.0;
@@ -274,9 +352,37 @@ void BendingRigidity::setHeld(VertexIndex v, bool held) {
     rows.insert(rows.end(), stencil_.begin() + element.first_vertex,
                 stencil_.begin() + element.first_vertex + element.vertex_count);
   }
+  if (rows.empty()) return;
   std::sort(rows.begin(), rows.end());
   rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
-  for (VertexIndex row : rows) assembleRow(row);
+  // Each element of those rows is fitted once (about 100 for a vertex inside a regular mesh).
+  std::vector<std::uint32_t> fitted;
+  for (VertexIndex row : rows)
+    fitted.insert(fitted.end(), elements_of_.begin() + element_offsets_[row],
+                  elements_of_.begin() + element_offsets_[row + 1]);
+  std::sort(fitted.begin(), fitted.end());
+  fitted.erase(std::unique(fitted.begin(), fitted.end()), fitted.end());
+  std::vector<RigidityElementRows> fits(fitted.size());
+  for (std::size_t k = 0; k < fitted.size(); ++k) fitElement(fitted[k], &fits[k]);
+  std::vector<std::uint32_t> column_entry(held_.size());
+  for (VertexIndex row : rows) assembleRow(row, fitted, fits, column_entry);
+}
+
+void BendingRigidity::keepElementRows() {
+  if (!kept_scale_.empty() || row_count_ == 0) return;
+  kept_first_coefficient_.resize(elements_.size());
+  kept_first_row_.resize(elements_.size());
+  RigidityElementRows rows;
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    const RigidityElement& element = elements_[e];
+    kept_first_row_[e] = static_cast<std::uint32_t>(kept_scale_.size());
+    kept_first_coefficient_[e] = static_cast<std::uint32_t>(kept_coefficient_.size());
+    if (element.row_count == 0) continue;
+    fitElement(e, &rows);
+    kept_scale_.insert(kept_scale_.end(), rows.scale.begin(), rows.scale.begin() + rows.row_count);
+    kept_coefficient_.insert(kept_coefficient_.end(), rows.coefficient.begin(),
+                             rows.coefficient.begin() + rows.row_count * element.vertex_count);
+  }
 }
 
 // XPBD (Macklin, Mueller, Chentanez 2016, eq. 18) on each linear vector constraint C_k = scale_k sum_i a_i x_i;
@@ -354,13 +460,17 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
     }
     return;
   }
+  // The element rows kept by keepElementRows(), which the stage calls before iterated substeps.
+  if (kept_first_row_.size() != elements_.size())
+    throw std::logic_error("BendingRigidity::solve with lambda: keepElementRows() was not called");
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const RigidityElement& element = elements_[e];
     const VertexIndex* stencil = stencil_.data() + element.first_vertex;
     const double weight_scale = std::sqrt(weight_[e]);
     for (std::uint32_t k = 0; k < element.row_count; ++k) {
-      const double s = scale_[element.first_row + k] * weight_scale;
-      const double* a = coefficient_.data() + element.first_coefficient + k * element.vertex_count;
+      const std::uint32_t row = kept_first_row_[e] + k;
+      const double s = kept_scale_[row] * weight_scale;
+      const double* a = kept_coefficient_.data() + kept_first_coefficient_[e] + k * element.vertex_count;
       Vec3 c = Vec3::Zero();
       double denominator = 0.0;
       for (std::uint32_t i = 0; i < element.vertex_count; ++i) {
@@ -369,7 +479,7 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
       }
       c *= s;
       denominator *= s * s;
-      double* l = lambda + 3 * (element.first_row + k);
+      double* l = lambda + 3 * row;
       if (!(denominator + alpha_tilde > 0.0)) continue;
       const Vec3 dlambda = (-c - alpha_tilde * Vec3(l[0], l[1], l[2])) / (denominator + alpha_tilde);
       for (int axis = 0; axis < 3; ++axis) l[axis] += dlambda[axis];
@@ -388,13 +498,15 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
 
 double BendingRigidity::energy(const std::vector<Vec3>& x, double rigidity) const {
   double total = 0.0;
+  RigidityElementRows rows;
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const RigidityElement& element = elements_[e];
-    for (std::uint32_t k = 0; k < element.row_count; ++k) {
-      const double* a = coefficient_.data() + element.first_coefficient + k * element.vertex_count;
+    if (element.row_count == 0 || !fitElement(e, &rows)) continue;
+    for (int k = 0; k < rows.row_count; ++k) {
+      const double* a = rows.coefficient.data() + k * element.vertex_count;
       Vec3 c = Vec3::Zero();
       for (std::uint32_t i = 0; i < element.vertex_count; ++i) c += a[i] * x[stencil_[element.first_vertex + i]];
-      total += 0.5 * rigidity * weight_[e] * (scale_[element.first_row + k] * c).squaredNorm();
+      total += 0.5 * rigidity * weight_[e] * (rows.scale[k] * c).squaredNorm();
     }
   }
   return total;

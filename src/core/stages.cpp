@@ -180,16 +180,18 @@ void SpringStage::buildBatches(const SolverState& state) {
   flush();
   colour_begin_.push_back(batches_.size());
   std::sort(held_springs_.begin(), held_springs_.end());
-  lambda_.assign(batches_.size(), SpringBatchLambda{});
-  held_lambda_.assign(held_springs_.size(), 0.0);
+  // The multipliers exist only while substeps iterate (beginSubstep): at one iteration they start at zero in
+  // every projection, and 11.6 MB of them at 250 x 250 were first-touched for nothing.
+  lambda_.clear();
+  held_lambda_.clear();
   batches_valid_ = true;
 }
 
 void SpringStage::beginSubstep(const SolverState& state, const SubstepContext& context) {
   if (!batches_valid_) buildBatches(state);
   if (!context.accumulate_lambda) return;
-  std::fill(lambda_.begin(), lambda_.end(), SpringBatchLambda{});
-  std::fill(held_lambda_.begin(), held_lambda_.end(), 0.0);
+  lambda_.assign(batches_.size(), SpringBatchLambda{});
+  held_lambda_.assign(held_springs_.size(), 0.0);
 }
 
 // Colour by colour in SIMD batches (spring_batch.h), then the springs with a held end one at a time
@@ -250,6 +252,8 @@ void IsometricStage::solve(SolverState& state, const SubstepContext& context) {
 // --- bending rigidity ---------------------------------------------------------------------------------------
 
 void BendingRigidityStage::beginSubstep(const SolverState&, const SubstepContext& context) {
+  // Iterated substeps project the elements' rows, which the rigidity fits and keeps at the first of them.
+  if (context.accumulate_lambda && context.options->bending_rigidity > 0.0) rigidity_->keepElementRows();
   resetLambda(&lambda_, 3 * rigidity_->rows(), context);
 }
 
@@ -277,7 +281,7 @@ void FoldStopStage::solve(SolverState& state, const SubstepContext& context) {
 
 StrainTriangleStage::StrainTriangleStage(const std::vector<StrainTriangleRest>& triangles,
                                          std::size_t vertex_count)
-    : triangles_(triangles), lambda_(3 * triangles.size(), 0.0) {
+    : triangles_(triangles) {
   buildSolveOrder(vertex_count);
 }
 
@@ -327,13 +331,13 @@ void StrainTriangleStage::buildSolveOrder(std::size_t vertex_count) {
     first = next;
   }
   colour_begin_.push_back(batches_.size());
-  batch_lambda_.assign(batches_.size(), BatchLambda{});
 }
 
 void StrainTriangleStage::beginSubstep(const SolverState&, const SubstepContext& context) {
+  // The multipliers only while substeps iterate, as for the springs.
   if (!context.accumulate_lambda) return;
-  std::fill(lambda_.begin(), lambda_.end(), 0.0);
-  std::fill(batch_lambda_.begin(), batch_lambda_.end(), BatchLambda{});
+  lambda_.assign(3 * triangles_.size(), 0.0);
+  batch_lambda_.assign(batches_.size(), BatchLambda{});
 }
 
 // XPBD (Macklin, Mueller, Chentanez 2016) on the SBD constraints: alpha is the option's compliance divided by

@@ -253,6 +253,50 @@ TEST(BendingRigidity, ReleasingEveryHeldVertexRestoresTheMatrixToTheBit) {
   EXPECT_EQ(cycled.energy(x, 1e-4), fresh.energy(x, 1e-4));
 }
 
+// The constructor adds each element's own matrix into K and keeps no element rows; energy() fits the elements
+// again. Both must describe the same energy: G/2 x . K x, read from the one-iteration sweep's move
+// (h^2 G w (K x)_v with every r_v below 1), equals the elements' energy on a jittered mesh bent at random.
+TEST(BendingRigidity, TheAssembledMatrixHoldsTheElementsEnergy) {
+  const ClothMesh mesh = flatGrid(12, 0.3);
+  const MeshTopology topology(mesh);
+  const BendingRigidity rigidity(mesh, topology);
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> offset(-0.02, 0.02);
+  std::vector<Vec3> x = mesh.positions;
+  for (Vec3& p : x) p += Vec3(offset(random), offset(random), offset(random));
+  const double g = 1e-4, h = 1e-3;
+  const std::vector<double> w(mesh.vertexCount(), 1.0);
+  ASSERT_LT(rigidity.numericalRatio(g, h, w), 1.0);
+  std::vector<Vec3> moved = x, held(mesh.vertexCount(), Vec3::Zero());
+  rigidity.solve(g, h, moved.data(), x.data(), w.data(), nullptr, held.data());
+  double matrix_energy = 0.0;
+  for (std::size_t v = 0; v < x.size(); ++v)
+    matrix_energy += 0.5 * g * x[v].dot(-(moved[v] - x[v]) / (h * h * g));
+  const double element_energy = rigidity.energy(x, g);
+  ASSERT_GT(element_energy, 0.0);
+  EXPECT_NEAR(matrix_energy, element_energy, 1e-6 * element_energy);
+}
+
+// The iterated solve projects the elements' rows, which are kept only on request (they are most of the
+// rigidity's memory); without them it refuses instead of reading nothing.
+TEST(BendingRigidity, TheIteratedSolveProjectsTheKeptRows) {
+  const ClothMesh mesh = flatGrid(8);
+  const MeshTopology topology(mesh);
+  BendingRigidity rigidity(mesh, topology);
+  std::vector<Vec3> x = mesh.positions;
+  x[27].z() += 0.02;
+  const std::vector<double> w(mesh.vertexCount(), 1.0);
+  std::vector<double> lambda(3 * rigidity.rows(), 0.0);
+  std::vector<Vec3> held(mesh.vertexCount(), Vec3::Zero());
+  EXPECT_THROW(rigidity.solve(1e-4, 1e-3, x.data(), x.data(), w.data(), lambda.data(), held.data()),
+               std::logic_error);
+  rigidity.keepElementRows();
+  const double before = rigidity.energy(x, 1e-4);
+  for (int sweep = 0; sweep < 20; ++sweep)
+    rigidity.solve(1.0, 1.0, x.data(), x.data(), w.data(), lambda.data(), held.data());
+  EXPECT_LT(rigidity.energy(x, 1e-4), 0.5 * before);
+}
+
 // A clamped strip of length 2 c (large deflection) settles on the elastica's tip deflection within a few per
 // cent already at 8 and 16 cells (docs/results.md "cantilever" has 25-100 cells at L/c = 1-4).
 double clampedStripDrop(int n, int substeps_per_cell2 = 4) {

@@ -40,10 +40,20 @@ namespace sbd_cloth {
 struct RigidityElement {
   std::uint32_t first_vertex;  ///< stencil entries [first_vertex, first_vertex + vertex_count)
   std::uint32_t vertex_count;
-  std::uint32_t first_row;     ///< rows [first_row, first_row + row_count); row k's coefficients start at
-                               ///< first_coefficient + (k - first_row) * vertex_count
-  std::uint32_t row_count;
-  std::uint32_t first_coefficient;
+  std::uint32_t row_count;  ///< 0 where the fit is singular (the element then adds nothing)
+  std::uint32_t triangle;   ///< the rest mesh's triangle
+};
+
+/// One element's rows as a fit gives them: row k is scale[k] * sum_i coefficient[k * vertex_count + i] x_i.
+struct RigidityElementRows {
+  /// Bounded on any mesh: a triangle's own 3 hinged edges and the 2 outer edges of each of the 3 triangles
+  /// across them; its 3 corners, the 3 vertices across, and the 6 beyond those triangles' outer edges. Fixed
+  /// capacities keep the fits off the heap.
+  static constexpr int kMaxHinges = 9;
+  static constexpr int kMaxStencil = 12;
+  int row_count = 0;  ///< 3 + (hinges - 3)
+  std::array<double, kMaxHinges> scale;
+  std::array<double, kMaxHinges * kMaxStencil> coefficient;  ///< 1/m^2
 };
 
 class BendingRigidity {
@@ -55,23 +65,30 @@ class BendingRigidity {
 
   std::size_t size() const { return elements_.size(); }
   /// Vector constraints in all (3 per element plus the fit residuals).
-  std::size_t rows() const { return scale_.size(); }
+  std::size_t rows() const { return row_count_; }
 
   /// One sweep for rigidity G (N m, > 0) at substep h (s) on positions x.
-  /// With `lambda` null (one iteration per substep, the solver's default) the elastic force -G K x_start of the
-  /// assembled matrix at the substep's start positions x_start moves every free vertex by h^2 w_v G (K x_start)_v
-  /// (what XPBD's projections of the elements reduce to in the compliant range, at a fraction of their cost;
-  /// taken at x_start, the settled shape does not depend on h), divided by r_v = h^2 G w_v sum_j |K_vj|
-  /// where r_v > 1 (Gershgorin's bound: stable, but the rigidity there is G / r_v; numericalRatio() reports the
-  /// worst r_v, and r ~ h^2, so more substeps restore the exact range). With `lambda` (3 per row,
-  /// iterations > 1), standard XPBD over the elements on x, exact at convergence (x_start unused).
-  /// `parallel` (optional) runs the matrix rows in chunks on the solver's threads: each row reads x_start only
-  /// and writes its own vertex, so every thread count gives the same bits. The element sweep stays serial.
+  /// With `lambda` null (one iteration per substep, the solver's default) the elastic force -G K x_start of
+  /// the assembled matrix at the substep's start positions x_start moves every free vertex by h^2 w_v G (K
+  /// x_start)_v (what XPBD's projections of the elements reduce to in the compliant range, at a fraction of
+  /// their cost; taken at x_start, the settled shape does not depend on h), divided by r_v = h^2 G w_v sum_j
+  /// |K_vj| where r_v > 1 (Gershgorin's bound: stable, but the rigidity there is G / r_v; numericalRatio()
+  /// reports the worst r_v, and r ~ h^2, so more substeps restore the exact range). With `lambda` (3 per row,
+  /// iterations > 1; keepElementRows() first, else std::logic_error), standard XPBD over the elements on x,
+  /// exact at convergence (x_start unused).
+  /// `parallel` (optional) runs the matrix rows in chunks on the solver's threads: each row reads x_start
+  /// only and writes its own vertex, so every thread count gives the same bits. The element sweep stays
+  /// serial.
   void solve(double rigidity, double h, Vec3* x, const Vec3* x_start, const double* inverse_masses, double* lambda,
              Vec3* held_impulse, const ParallelChunks* parallel = nullptr) const;
 
-  /// Energy G/2 sum w_e |C|^2 of positions x, J (for tests and experiments); w_e is the element's weight
-  /// (setHeld()).
+  /// Keeps every element's rows (108 coefficients per interior triangle: 107 MB at 250 x 250), which the
+  /// iterated solve (a non-null `lambda`) needs; the one-iteration solve needs only the assembled matrix.
+  /// Idempotent.
+  void keepElementRows();
+
+  /// Energy G/2 sum w_e |C|^2 of positions x, J (for tests and experiments: it fits every element again); w_e
+  /// is the element's weight (setHeld()).
   double energy(const std::vector<Vec3>& x, double rigidity) const;
 
   /// Vertex v is held (pinned or grasped: it moves rigidly with its holder) or released. A triangle whose three
@@ -89,14 +106,21 @@ class BendingRigidity {
   double numericalRatio(double rigidity, double h, const std::vector<double>& inverse_masses) const;
 
  private:
+  // The rest mesh, from which an element is fitted again (fitElement()) where its rows are needed after the
+  // constructor.
+  std::vector<Vec3> rest_positions_;
+  std::vector<Triangle> triangles_;
+  std::vector<std::array<std::uint32_t, 3>> across_edge_;  // per triangle and edge: the triangle across it
   std::vector<RigidityElement> elements_;
   std::vector<VertexIndex> stencil_;
-  std::vector<double> scale_;        // per row
-  std::vector<std::array<VertexIndex, 3>> corners_;  // per element: its triangle
-  std::vector<double> weight_;                       // per element: 1, or kHeldElementWeight when held
+  std::size_t row_count_ = 0;
+  std::vector<double> weight_;  // per element: 1, or kHeldElementWeight when held
   std::vector<std::uint32_t> element_offsets_, elements_of_;  // per vertex: the elements whose stencil has it
   std::vector<char> held_;                                    // per vertex
-  std::vector<double> coefficient_;  // per row and stencil entry, 1/m^2
+  // keepElementRows(): per element its first row and first coefficient, per row its scale, and the
+  // coefficients.
+  std::vector<std::uint32_t> kept_first_row_, kept_first_coefficient_;
+  std::vector<double> kept_scale_, kept_coefficient_;
   // The energy as one sparse symmetric matrix, E = G/2 sum_ij K_ij x_i . x_j (CSR over vertices): the
   // explicit sweep of the compliant range costs its nonzeros instead of every element's rows.
   std::vector<std::uint32_t> matrix_offsets_;
@@ -104,8 +128,12 @@ class BendingRigidity {
   std::vector<double> matrix_values_;
   std::vector<double> row_sums_;  // sum_j |K_ij| per vertex: the explicit sweep's stability bound
 
-  /// Sums row v of the matrix again from its elements, and its row sum.
-  void assembleRow(VertexIndex v);
+  /// Fits element e's rows on the rest mesh: false where they are singular.
+  bool fitElement(std::size_t e, RigidityElementRows* rows) const;
+  /// Sums row v of the matrix again, and its row sum, from the fits of its elements (`fits[k]` is element
+  /// `fitted[k]`'s, `fitted` ascending).
+  void assembleRow(VertexIndex v, const std::vector<std::uint32_t>& fitted,
+                   const std::vector<RigidityElementRows>& fits, std::vector<std::uint32_t>& column_entry);
 };
 
 }  // namespace sbd_cloth
