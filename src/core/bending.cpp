@@ -168,7 +168,10 @@ SpringNetwork SpringNetwork::rings(const MeshTopology& topology, const std::vect
   }
   network.scale_per_compliance_ = springComplianceScale(1.0, pairs.size(), rest_area);
   network.compliance_scale_ = compliance * network.scale_per_compliance_;
-  network.springs_.reserve(pairs.size());
+  // Room for the tight springs of the first holds (setHeld() appends them): a vector filled to capacity
+  // doubled at the first pin, which at 250 x 250 (1.45 million springs) first-touched a 46 MB copy, the
+  // largest allocation of the start-up.
+  network.springs_.reserve(pairs.size() + std::max<std::size_t>(1024, pairs.size() / 32));
   for (VertexPair pair : pairs)
     network.springs_.push_back(network.makeSpring(pairFirst(pair), pairSecond(pair), !compression));
   network.static_count_ = network.springs_.size();
