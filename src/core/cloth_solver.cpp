@@ -12,6 +12,16 @@
 #include "stages.h"
 
 namespace sbd_cloth {
+namespace {
+
+/// Edge length over rest length that no mesh edge leaves a substep beyond (StretchLimitStage): well above any
+/// woven fabric's elastic range (a few per cent at the tensile loads of KES-F, docs/materials.md), so it acts
+/// only in whips, where one iteration per substep cannot carry the load along a fine mesh in time. 1.2 is the
+/// bound of issue 15's target; tighter limits (1.15, 1.1) with one pass did no better on the 100 x 100
+/// corner hang (docs/results.md "Stretch limit").
+constexpr double kStretchLimit = 1.2;
+
+}  // namespace
 
 ClothSolver::ClothSolver(const ClothMesh& mesh, const SolverOptions& options) : options_(options) {
   const std::string problems = options.validate();
@@ -103,6 +113,8 @@ void ClothSolver::buildStages(const ClothMesh& mesh) {
   rigidity_ = rigidity.get();
   stages_.push_back(std::move(rigidity));
   stages_.push_back(std::make_unique<StrainTriangleStage>(triangles_, state_.vertexCount()));
+  // After the iterations: no mesh edge leaves the substep stretched beyond kStretchLimit.
+  stages_.push_back(std::make_unique<StretchLimitStage>(*topology_, mesh.positions, kStretchLimit));
   // After the iterations, before the contacts: no triangle leaves the substep folded over all its neighbours.
   stages_.push_back(std::make_unique<FoldStopStage>(FoldStops(mesh, *topology_)));
   auto self_collision = std::make_unique<SelfCollisionStage>(mesh.triangles, *topology_, mesh.positions);

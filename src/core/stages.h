@@ -117,6 +117,27 @@ class FoldStopStage : public ConstraintStage {
   FoldStops stops_;
 };
 
+/// The strain limit (docs/algorithm.md "Stretch limit"): a mesh edge longer than `limit` times its rest
+/// length is projected back to that length, once per substep after the iterations and before the fold stops.
+/// Hard one-sided constraints, active only while violated (no multipliers). They act where the membrane's
+/// single iteration cannot carry a whip's load along the cloth within the substep.
+class StretchLimitStage : public ConstraintStage {
+ public:
+  StretchLimitStage(const MeshTopology& topology, const std::vector<Vec3>& rest_positions, double limit);
+  const char* name() const override { return "stretch limit"; }
+  StagePhase phase() const override { return StagePhase::kAfterIterations; }
+  std::size_t constraintCount() const override { return edges_.size(); }
+  void solve(SolverState& state, const SubstepContext& context) override;
+
+ private:
+  struct LimitedEdge {
+    VertexIndex a, b;
+    double max_length;  // m
+    double max_length_squared;
+  };
+  std::vector<LimitedEdge> edges_;
+};
+
 /// The SBD strain triangles (Green strain, or the normalised variants of the options), colour by colour.
 class StrainTriangleStage : public ConstraintStage {
  public:

@@ -10,15 +10,18 @@
 // The stages, in the order ClothSolver::buildStages() (src/core/cloth_solver.cpp) creates them:
 //   1. bending (iterated; zero or more stages, each with its own multipliers, so several may run together):
 //      "crossover springs" / "adaptive springs" / "lod springs" (SpringStage, owns the SpringNetwork whose
-//      tight springs follow the held vertices), "dihedral" (DihedralStage), "isometric" (IsometricStage);
+//      tight springs follow the held vertices), "dihedral" (DihedralStage), "isometric" (IsometricStage),
+//      then "bending rigidity" (BendingRigidityStage: the plate's curvature elements, bending_rigidity.h);
 //   2. "strain triangles" (iterated; StrainTriangleStage: SBD Green strain in SIMD batches of four
 //      vertex-disjoint triangles, or the normalised variants one triangle at a time, colour by colour). Last
 //      among the iterated stages, so that the membrane has the last word in every iteration;
-//   3. "fold stops" (once per substep after the iterations; FoldStopStage: no triangle leaves the substep
+//   3. "stretch limit" (once per substep after the iterations; StretchLimitStage: no mesh edge leaves the
+//      substep longer than 1.2 times its rest length);
+//   4. "fold stops" (once per substep after the iterations; FoldStopStage: no triangle leaves the substep
 //      folded over all its neighbours, fold_stops.h);
-//   4. "self-collision" (once per substep after the iterations; SelfCollisionStage, whose broad phase runs
+//   5. "self-collision" (once per substep after the iterations; SelfCollisionStage, whose broad phase runs
 //      once per step before the substeps);
-//   5. "obstacle contacts" (once per substep after the iterations; ObstacleContactStage: obstacles moving
+//   6. "obstacle contacts" (once per substep after the iterations; ObstacleContactStage: obstacles moving
 //      along pose targets, friction relative to their surfaces).
 // Adding a stage: derive from ConstraintStage in src/core (private
 // header src/core/stages.h or a new one), keep its multipliers and colouring inside it, reset the multipliers
