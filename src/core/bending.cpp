@@ -158,6 +158,11 @@ SpringNetwork SpringNetwork::rings(const MeshTopology& topology, const std::vect
   // O(vertices x ring size), with no pair set to deduplicate.
   const RingRange range = looseRange(model, levels);
   std::vector<VertexPair> pairs;
+  // Room for a regular mesh's pairs (ring k of valence-6 vertices has 6 k of them, each pair counted from one
+  // end), so that the list is not copied as it grows: reserving touches no memory, copying does.
+  int ring_sum = 0;
+  for (int k = range.first; k <= range.last; ++k) ring_sum += k;
+  pairs.reserve(topology.vertexCount() * 3 * static_cast<std::size_t>(ring_sum));
   for (std::size_t v = 0; v < topology.vertexCount(); ++v) {
     const VertexIndex center = static_cast<VertexIndex>(v);
     network.targets_.clear();

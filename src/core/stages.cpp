@@ -123,11 +123,17 @@ void SpringStage::optionsChanged(const SolverOptions& options) {
 void SpringStage::buildBatches(const SolverState& state) {
   const std::vector<DistanceSpring>& springs = network_->springs();
   const double* w = state.inverse_masses.data();
-  std::vector<std::size_t> free_springs;
+  // 32-bit indices in the transient lists: at 250 x 250 (1.45 million springs) every byte of them is a fresh
+  // page to touch at the first substep.
+  std::vector<std::uint32_t> free_springs;
   free_springs.reserve(springs.size());
   held_springs_.clear();
   for (std::size_t i = 0; i < springs.size(); ++i) {
-    (w[springs[i].a] > 0.0 && w[springs[i].b] > 0.0 ? free_springs : held_springs_).push_back(i);
+    if (w[springs[i].a] > 0.0 && w[springs[i].b] > 0.0) {
+      free_springs.push_back(static_cast<std::uint32_t>(i));
+    } else {
+      held_springs_.push_back(i);
+    }
   }
   const std::vector<int> colour =
       greedyColours(free_springs.size(), state.vertexCount(), [&](std::size_t i, VertexIndex* v) {
@@ -140,11 +146,12 @@ void SpringStage::buildBatches(const SolverState& state) {
   // colour was left for (a vertex in more than 256 free springs) come last and join the one-at-a-time list.
   std::vector<std::size_t> per_colour(257, 0);
   for (const int c : colour) ++per_colour[c < 0 ? 256 : c];
-  std::vector<std::size_t> order(free_springs.size());
+  std::vector<std::uint32_t> order(free_springs.size());
   {
     std::vector<std::size_t> next(257, 0);
     for (int c = 1; c <= 256; ++c) next[c] = next[c - 1] + per_colour[c - 1];
-    for (std::size_t i = 0; i < colour.size(); ++i) order[next[colour[i] < 0 ? 256 : colour[i]]++] = i;
+    for (std::size_t i = 0; i < colour.size(); ++i)
+      order[next[colour[i] < 0 ? 256 : colour[i]]++] = static_cast<std::uint32_t>(i);
   }
   // Exactly as many batches as needed: no growth by doubling (at 250 x 250 that transient was tens of MB of
   // peak memory). The storage of the last build is kept when it is large enough, so that a grasp or a release
