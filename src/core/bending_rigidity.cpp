@@ -497,16 +497,25 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
 }
 
 double BendingRigidity::energy(const std::vector<Vec3>& x, double rigidity) const {
+  const bool kept = kept_first_row_.size() == elements_.size();
   double total = 0.0;
   RigidityElementRows rows;
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const RigidityElement& element = elements_[e];
-    if (element.row_count == 0 || !fitElement(e, &rows)) continue;
-    for (int k = 0; k < rows.row_count; ++k) {
-      const double* a = rows.coefficient.data() + k * element.vertex_count;
+    if (element.row_count == 0) continue;
+    const double* coefficients = rows.coefficient.data();
+    const double* scales = rows.scale.data();
+    if (kept) {
+      coefficients = kept_coefficient_.data() + kept_first_coefficient_[e];
+      scales = kept_scale_.data() + kept_first_row_[e];
+    } else if (!fitElement(e, &rows)) {
+      continue;
+    }
+    for (std::uint32_t k = 0; k < element.row_count; ++k) {
+      const double* a = coefficients + k * element.vertex_count;
       Vec3 c = Vec3::Zero();
       for (std::uint32_t i = 0; i < element.vertex_count; ++i) c += a[i] * x[stencil_[element.first_vertex + i]];
-      total += 0.5 * rigidity * weight_[e] * (rows.scale[k] * c).squaredNorm();
+      total += 0.5 * rigidity * weight_[e] * (scales[k] * c).squaredNorm();
     }
   }
   return total;

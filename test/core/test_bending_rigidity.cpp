@@ -168,6 +168,7 @@ double clampedStripStaticError(int n, bool hold_clamp) {
   GridSpec grid;
   const ClothMesh mesh = clampedStripMesh(n, 4, 1.0, &grid);
   BendingRigidity rigidity(mesh, MeshTopology(mesh));
+  rigidity.keepElementRows();  // energy() below runs about 10,000 times
   const int count = static_cast<int>(mesh.vertexCount());
   std::vector<int> unknown(count, -1);
   int unknowns = 0;
@@ -278,7 +279,8 @@ TEST(BendingRigidity, TheAssembledMatrixHoldsTheElementsEnergy) {
 }
 
 // The iterated solve projects the elements' rows, which are kept only on request (they are most of the
-// rigidity's memory); without them it refuses instead of reading nothing.
+// rigidity's memory); without them it refuses instead of reading nothing. The kept rows are the fits' to the
+// bit.
 TEST(BendingRigidity, TheIteratedSolveProjectsTheKeptRows) {
   const ClothMesh mesh = flatGrid(8);
   const MeshTopology topology(mesh);
@@ -290,8 +292,10 @@ TEST(BendingRigidity, TheIteratedSolveProjectsTheKeptRows) {
   std::vector<Vec3> held(mesh.vertexCount(), Vec3::Zero());
   EXPECT_THROW(rigidity.solve(1e-4, 1e-3, x.data(), x.data(), w.data(), lambda.data(), held.data()),
                std::logic_error);
+  const double refitted = rigidity.energy(x, 1e-4);
   rigidity.keepElementRows();
   const double before = rigidity.energy(x, 1e-4);
+  EXPECT_EQ(before, refitted);  // the kept rows are the fits' to the bit
   for (int sweep = 0; sweep < 20; ++sweep)
     rigidity.solve(1.0, 1.0, x.data(), x.data(), w.data(), lambda.data(), held.data());
   EXPECT_LT(rigidity.energy(x, 1e-4), 0.5 * before);

@@ -87,8 +87,8 @@ class BendingRigidity {
   /// Idempotent.
   void keepElementRows();
 
-  /// Energy G/2 sum w_e |C|^2 of positions x, J (for tests and experiments: it fits every element again); w_e
-  /// is the element's weight (setHeld()).
+  /// Energy G/2 sum w_e |C|^2 of positions x, J (for tests and experiments); w_e is the element's weight
+  /// (setHeld()). It fits every element again, unless keepElementRows() kept the rows (the same values).
   double energy(const std::vector<Vec3>& x, double rigidity) const;
 
   /// Vertex v is held (pinned or grasped: it moves rigidly with its holder) or released. A triangle whose three
