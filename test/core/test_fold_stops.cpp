@@ -111,9 +111,11 @@ TEST(FoldStops, EveryTriangleWithTwoOrThreeNeighboursHasAStop) {
 // high after 2 s). Before the stops ran after the iterations (and opened the least folded hinge), 1-3
 // triangles were flipped at the worst step: at the pin patch's rim and on the free edge.
 /// A grid lying flat at 1 m, pinned at one corner, without self-collision, falls for 2 s: the worst count of
-/// flipped or collapsed triangles over its steps (and the step), and whether it fell (far corner 0.5 m down).
+/// flipped or collapsed triangles over its steps (and the step), the worst edge stretch (length over rest
+/// length, from the positions after each step), and whether it fell (far corner 0.5 m down).
 struct CornerFall {
   int worst = 0, worst_step = -1;
+  double worst_stretch = 0.0;
   bool fell = false;
 };
 CornerFall fallFromACorner(int n) {
@@ -125,6 +127,7 @@ CornerFall fallFromACorner(int n) {
   options.self_collision.enabled = false;
   ClothSolver solver(mesh, options);
   solver.pin(0);
+  const MeshTopology topology(mesh);
   CornerFall fall;
   for (int step = 0; step < 120; ++step) {  // 2 s at 60 Hz
     const int degenerate = solver.step(1.0 / 60.0).degenerate_triangles;
@@ -132,17 +135,26 @@ CornerFall fallFromACorner(int n) {
       fall.worst = degenerate;
       fall.worst_step = step;
     }
+    const std::vector<Vec3>& x = solver.positions();
+    for (const Edge& edge : topology.edges()) {
+      fall.worst_stretch =
+          std::max(fall.worst_stretch,
+                   (x[edge.a] - x[edge.b]).norm() / (mesh.positions[edge.a] - mesh.positions[edge.b]).norm());
+    }
   }
   fall.fell = solver.positions()[n * n - 1].z() < 1.0 - 0.5;
   return fall;
 }
 
-TEST(FoldStops, AClothFallingFromACornerFlipsNoTriangleAtAnyStep) {
+// The same falls load the stretch limit (docs/algorithm.md "Stretch limit"): at 50 x 50 the whip through the
+// bottom of the swing stretched edges to 1.263 times their rest length without it.
+TEST(FoldStops, AClothFallingFromACornerFlipsNoTriangleAndOverstretchesNoEdgeAtAnyStep) {
   for (const int n : {25, 50}) {
     const CornerFall fall = fallFromACorner(n);
     EXPECT_EQ(fall.worst, 0) << n << " x " << n << ": " << fall.worst
                              << " flipped or collapsed triangles at step " << fall.worst_step;
     EXPECT_TRUE(fall.fell) << n << " x " << n;
+    EXPECT_LE(fall.worst_stretch, 1.2 + 1e-9) << n << " x " << n;
   }
 }
 

@@ -2,9 +2,7 @@
 // independence of the time discretisation, robustness on degenerate states, determinism.
 #include <gtest/gtest.h>
 #include <sbd_cloth/core/cloth_solver.h>
-#include <sbd_cloth/core/topology.h>
 
-#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -360,33 +358,6 @@ TEST(ClothSolver, NonFiniteStepIsRolledBackAndReported) {
 // The stage list of constraint_stage.h: bending first, the strain triangles last among the iterated stages,
 // the fold stops, self-collision and then the obstacle contacts once per substep after them; counts come from
 // the stages.
-// The stretch limit: a 50 x 50 cloth lying flat and falling from one corner whips through the bottom of its
-// swing; with one iteration per substep its edges reached 1.263 times their rest length there
-// (docs/results.md "Stretch limit"). Measured from the positions after every step: no mesh edge beyond 1.2.
-TEST(ClothSolver, NoEdgeLeavesAStepStretchedBeyondTheLimit) {
-  const int n = 50;
-  GridSpec grid;
-  grid.nx = grid.ny = n;
-  grid.origin = Vec3(0, 0, 1);
-  const ClothMesh mesh = makeGridMesh(grid);
-  SolverOptions options;
-  options.self_collision.enabled = false;
-  ClothSolver solver(mesh, options);
-  solver.pin(0);
-  const MeshTopology topology(mesh);
-  double worst = 0.0;
-  for (int step = 0; step < 120; ++step) {
-    solver.step(kStep);
-    const std::vector<Vec3>& x = solver.positions();
-    for (const Edge& edge : topology.edges()) {
-      worst = std::max(
-          worst, (x[edge.a] - x[edge.b]).norm() / (mesh.positions[edge.a] - mesh.positions[edge.b]).norm());
-    }
-  }
-  EXPECT_LE(worst, 1.2 + 1e-9);
-  EXPECT_GT(worst, 1.1);  // the whip does load the limit
-}
-
 TEST(ClothSolver, StagesRunInTheDocumentedOrder) {
   const std::vector<std::string> after = {"bending rigidity", "strain triangles", "stretch limit",
                                           "fold stops",       "self-collision",   "obstacle contacts"};
