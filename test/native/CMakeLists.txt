@@ -61,6 +61,11 @@ set(test_self_collision_sanitized_arguments --gtest_filter=-SelfCollisionSolver.
 # Likewise the 100 x 100 corner fall of the fold stops (2.5 s in the catkin build, 90 s under the sanitizers): the
 # 25 x 25 and 50 x 50 falls take the same code paths.
 set(test_fold_stops_sanitized_arguments --gtest_filter=-FoldStops.AHundredByHundredClothFallingFromACornerCollapsesNoTriangle)
+# And test_solver's comparison of 1, 2 and 3 threads (6 s in the catkin build, 119 s under the sanitizers, the
+# longest of these suites, which put the test command 1.5 s over its 20 minutes): every chunk body it runs on TBB's
+# workers runs inline, with the same bounds, in the one-thread tests here; what it checks, bit-identical results,
+# the catkin build checks.
+set(test_solver_sanitized_arguments --gtest_filter=-ClothSolver.EveryThreadCountGivesBitIdenticalStates)
 foreach(core_test test_mesh test_topology test_strain_triangle test_obstacles test_moving_obstacles test_metrics test_solver
                   test_bending test_extremes test_self_collision test_bending_rigidity
                   test_fold_stops)
@@ -76,10 +81,11 @@ foreach(core_test test_mesh test_topology test_strain_triangle test_obstacles te
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endforeach()
 # scripts/native_checks.sh runs these on both cores; ctest starts the costliest first (seconds under the
-# sanitizers on this machine, 2026-12) so that the three long ones do not end up queued behind each other.
+# sanitizers on this machine, 2026-12) so that the long ones do not end up queued behind each other.
 set_tests_properties(test_self_collision_sanitized PROPERTIES COST 80)
-set_tests_properties(test_solver_sanitized PROPERTIES COST 148)
+set_tests_properties(test_solver_sanitized PROPERTIES COST 26)
 set_tests_properties(test_extremes_sanitized PROPERTIES COST 106)
+set_tests_properties(test_fold_stops_sanitized PROPERTIES COST 45)
 
 # --- portable core (SBD_CLOTH_SIMD=0), optimised like a release build, no sanitizers --------------------------
 add_library(core_scalar STATIC ${CORE_SOURCES})
