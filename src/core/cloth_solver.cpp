@@ -14,11 +14,12 @@
 namespace sbd_cloth {
 namespace {
 
-/// Edge length over rest length that no mesh edge leaves a substep beyond (StretchLimitStage): well above any
-/// woven fabric's elastic range (a few per cent at the tensile loads of KES-F, docs/materials.md), so it acts
-/// only in whips, where one iteration per substep cannot carry the load along a fine mesh in time. 1.2 is the
-/// bound of issue 15's target; tighter limits (1.15, 1.1) with one pass did no better on the 100 x 100
-/// corner hang (docs/results.md "Stretch limit").
+/// Edge length over rest length that no mesh edge leaves a substep beyond (StretchLimitStage): well above the
+/// strain of cloth hanging under its own weight at every preset (the softest, knit_jersey at 25.5 N/m, strains
+/// about 7 % at the top of a 1 m drop), so it acts only in whips, where one iteration per substep cannot carry
+/// the load along a fine mesh in time; a knit pulled harder than that is capped. 1.2 is the bound of issue 15's
+/// target; tighter limits (1.15, 1.1) with one pass did no better on the 100 x 100 corner hang
+/// (docs/results.md "Stretch limit").
 constexpr double kStretchLimit = 1.2;
 
 }  // namespace
