@@ -369,9 +369,15 @@ void BendingRigidity::setHeld(VertexIndex v, bool held) {
 }
 
 void BendingRigidity::keepElementRows() {
-  if (!kept_scale_.empty() || row_count_ == 0) return;
+  if (rows_kept_) return;
+  rows_kept_ = true;
   kept_first_coefficient_.resize(elements_.size());
   kept_first_row_.resize(elements_.size());
+  std::size_t coefficient_count = 0;
+  for (const RigidityElement& element : elements_)
+    coefficient_count += element.row_count * element.vertex_count;
+  kept_scale_.reserve(row_count_);
+  kept_coefficient_.reserve(coefficient_count);
   RigidityElementRows rows;
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const RigidityElement& element = elements_[e];
@@ -461,7 +467,7 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
     return;
   }
   // The element rows kept by keepElementRows(), which the stage calls before iterated substeps.
-  if (kept_first_row_.size() != elements_.size())
+  if (!rows_kept_)
     throw std::logic_error("BendingRigidity::solve with lambda: keepElementRows() was not called");
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     const RigidityElement& element = elements_[e];
@@ -497,7 +503,7 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
 }
 
 double BendingRigidity::energy(const std::vector<Vec3>& x, double rigidity) const {
-  const bool kept = kept_first_row_.size() == elements_.size();
+  const bool kept = rows_kept_;
   double total = 0.0;
   RigidityElementRows rows;
   for (std::size_t e = 0; e < elements_.size(); ++e) {

@@ -119,6 +119,7 @@ class BendingRigidity {
   std::vector<char> held_;                                    // per vertex
   // keepElementRows(): per element its first row and first coefficient, per row its scale, and the
   // coefficients.
+  bool rows_kept_ = false;
   std::vector<std::uint32_t> kept_first_row_, kept_first_coefficient_;
   std::vector<double> kept_scale_, kept_coefficient_;
   // The energy as one sparse symmetric matrix, E = G/2 sum_ij K_ij x_i . x_j (CSR over vertices): the
