@@ -276,9 +276,9 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
   RigidityElementRows rows;
   std::array<double, kMaxStencil> term;
   std::array<std::uint32_t, kMaxStencil> entry;
-  for (RigidityElement& element : elements_) {
-    const ElementHinges hinges = gatherHinges(element.triangle, triangles_, across_edge_);
-    if (!fitRows(triangles_[element.triangle], hinges, rest_positions_, &rows)) continue;
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    RigidityElement& element = elements_[e];
+    if (!fitElement(e, &rows)) continue;
     element.row_count = static_cast<std::uint32_t>(rows.row_count);
     row_count_ += element.row_count;
     const VertexIndex* stencil = stencil_.data() + element.first_vertex;
