@@ -292,38 +292,25 @@ StretchLimitStage::StretchLimitStage(const MeshTopology& topology, const std::ve
   edges_.reserve(topology.edges().size());
   for (const Edge& edge : topology.edges()) {
     const double rest = (rest_positions[edge.a] - rest_positions[edge.b]).norm();
-    if (rest > 0.0) edges_.push_back({edge.a, edge.b, limit * rest, limit * limit * rest * rest});
+    // A hard (compliance 0), tension-only spring whose rest length is the limit.
+    if (rest > 0.0)
+      edges_.push_back({{edge.a, edge.b, limit * rest, 0.0, true}, limit * limit * rest * rest});
   }
 }
 
 // PBD's distance constraint made one-sided (Mueller et al. 2007, section 3.3; Provot 1995's strain limit as
-// a projection): C = |x_b - x_a| - l_max > 0 is projected to 0, the correction split by inverse mass; a held
-// end's share goes into its impulse, so the pin and grasp forces include the limit's pull. One Gauss-Seidel
-// pass in edge order (an edge is active in a whip for a few substeps; at rest, none). The squared length is
-// compared first, so that an inactive edge costs no square root.
+// a projection): the springs' kernel with no compliance, so that a held end's share goes into its impulse
+// and the pin and grasp forces include the limit's pull. One Gauss-Seidel pass in edge order (an edge is
+// active in a whip for a few substeps; at rest, none). The squared length is compared first, so that an
+// inactive edge costs no square root.
 void StretchLimitStage::solve(SolverState& state, const SubstepContext&) {
   Vec3* x = state.positions.data();
-  const double* w = state.inverse_masses.data();
-  Vec3* held_impulse = state.held_impulse.data();
+  const XpbdSubstep hard{0.0, 0.0};  // compliance 0 and no damping: alpha~ and gamma vanish
   for (const LimitedEdge& edge : edges_) {
-    const Vec3 d = x[edge.b] - x[edge.a];
-    const double squared = d.squaredNorm();
-    if (!(squared > edge.max_length_squared)) continue;
-    const double w_sum = w[edge.a] + w[edge.b];
-    if (!(w_sum > 0.0)) continue;
-    const double length = std::sqrt(squared);
-    const Vec3 n = d / length;  // grad_b C = n, grad_a C = -n
-    const double dlambda = -(length - edge.max_length) / w_sum;
-    if (w[edge.a] > 0.0) {
-      x[edge.a] -= w[edge.a] * dlambda * n;
-    } else {
-      held_impulse[edge.a] -= dlambda * n;
-    }
-    if (w[edge.b] > 0.0) {
-      x[edge.b] += w[edge.b] * dlambda * n;
-    } else {
-      held_impulse[edge.b] += dlambda * n;
-    }
+    if (!((x[edge.spring.a] - x[edge.spring.b]).squaredNorm() > edge.max_length_squared)) continue;
+    double lambda = 0.0;
+    solveDistanceSpring(edge.spring, hard, x, state.previous_positions.data(), state.inverse_masses.data(),
+                        &lambda, state.held_impulse.data());
   }
 }
 

@@ -131,9 +131,8 @@ class StretchLimitStage : public ConstraintStage {
 
  private:
   struct LimitedEdge {
-    VertexIndex a, b;
-    double max_length;  // m
-    double max_length_squared;
+    DistanceSpring spring;      // rest length: the limit, m
+    double max_length_squared;  // m^2
   };
   std::vector<LimitedEdge> edges_;
 };
