@@ -15,11 +15,10 @@ namespace sbd_cloth {
 namespace {
 
 /// Edge length over rest length that no mesh edge leaves a substep beyond (StretchLimitStage): well above the
-/// strain of cloth hanging under its own weight at every preset (the softest, knit_jersey at 25.5 N/m, strains
-/// about 7 % at the top of a 1 m drop), so it acts only in whips, where one iteration per substep cannot carry
-/// the load along a fine mesh in time; a knit pulled harder than that is capped. 1.2 is the bound of issue 15's
-/// target; tighter limits (1.15, 1.1) with one pass did no better on the 100 x 100 corner hang
-/// (docs/results.md "Stretch limit").
+/// strain of cloth hanging under its own weight at every preset (the softest, knit_jersey at 25.5 N/m,
+/// strains about 7 % at the top of a 1 m drop), so it acts only in whips, where one iteration per substep
+/// cannot carry the load along a fine mesh in time; a knit pulled harder than that is capped. 1.2 is the
+/// bound of issue 15's target (docs/results.md "Stretch limit").
 constexpr double kStretchLimit = 1.2;
 
 }  // namespace
@@ -114,10 +113,11 @@ void ClothSolver::buildStages(const ClothMesh& mesh) {
   rigidity_ = rigidity.get();
   stages_.push_back(std::move(rigidity));
   stages_.push_back(std::make_unique<StrainTriangleStage>(triangles_, state_.vertexCount()));
-  // After the iterations: no mesh edge leaves the substep stretched beyond kStretchLimit.
-  stages_.push_back(std::make_unique<StretchLimitStage>(*topology_, mesh.positions, kStretchLimit));
   // After the iterations, before the contacts: no triangle leaves the substep folded over all its neighbours.
   stages_.push_back(std::make_unique<FoldStopStage>(FoldStops(mesh, *topology_)));
+  // Then no mesh edge leaves the substep stretched beyond kStretchLimit (after the stops, whose openings move
+  // vertices).
+  stages_.push_back(std::make_unique<StretchLimitStage>(*topology_, mesh.positions, kStretchLimit));
   auto self_collision = std::make_unique<SelfCollisionStage>(mesh.triangles, *topology_, mesh.positions);
   self_collision_ = self_collision.get();
   stages_.push_back(std::move(self_collision));

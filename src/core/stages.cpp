@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdlib>
+#include <limits>
 #include <numeric>
 
 #include "green_strain_batch.h"
@@ -288,7 +289,8 @@ void FoldStopStage::solve(SolverState& state, const SubstepContext& context) {
 // --- stretch limit -----------------------------------------------------------------------------------------
 
 StretchLimitStage::StretchLimitStage(const MeshTopology& topology, const std::vector<Vec3>& rest_positions,
-                                     double limit) {
+                                     double limit)
+    : topology_(topology) {
   edges_.reserve(topology.edges().size());
   for (const Edge& edge : topology.edges()) {
     const double rest = (rest_positions[edge.a] - rest_positions[edge.b]).norm();
@@ -298,19 +300,119 @@ StretchLimitStage::StretchLimitStage(const MeshTopology& topology, const std::ve
   }
 }
 
-// PBD's distance constraint made one-sided (Mueller et al. 2007, section 3.3; Provot 1995's strain limit as
-// a projection): the springs' kernel with no compliance, so that a held end's share goes into its impulse
-// and the pin and grasp forces include the limit's pull. One Gauss-Seidel pass in edge order (an edge is
-// active in a whip for a few substeps; at rest, none). The squared length is compared first, so that an
-// inactive edge costs no square root.
-void StretchLimitStage::solve(SolverState& state, const SubstepContext&) {
-  Vec3* x = state.positions.data();
-  const XpbdSubstep hard{0.0, 0.0};  // compliance 0 and no damping: alpha~ and gamma vanish
+void StretchLimitStage::heldChanged(VertexIndex, bool) { order_valid_ = false; }
+
+// Breadth-first levels from the held vertices. The order (level, then index) depends on the mesh and the
+// held set only, so the solve is deterministic.
+void StretchLimitStage::orderFromHeldVertices(const std::vector<double>& inverse_masses) {
+  constexpr int kUnreached = std::numeric_limits<int>::max();
+  const std::size_t vertex_count = topology_.vertexCount();
+  std::vector<int> level(vertex_count, kUnreached);
+  root_.resize(vertex_count);
+  order_.clear();
+  for (std::size_t v = 0; v < vertex_count; ++v) {
+    if (inverse_masses[v] == 0.0 && topology_.degree(static_cast<VertexIndex>(v)) > 0) {
+      level[v] = 0;
+      root_[v] = static_cast<VertexIndex>(v);
+      order_.push_back(static_cast<VertexIndex>(v));
+    }
+  }
+  for (std::size_t head = 0; head < order_.size(); ++head) {
+    const VertexIndex v = order_[head];
+    const auto [begin, end] = topology_.neighbours(v);
+    for (const VertexIndex* u = begin; u != end; ++u) {
+      if (level[*u] != kUnreached) continue;
+      level[*u] = level[v] + 1;
+      root_[*u] = root_[v];
+      order_.push_back(*u);
+    }
+  }
+  // A breadth-first queue is level by level already; within a level, by index.
+  for (std::size_t first = 0; first < order_.size();) {
+    std::size_t last = first;
+    while (last < order_.size() && level[order_[last]] == level[order_[first]]) ++last;
+    std::sort(order_.begin() + static_cast<std::ptrdiff_t>(first),
+              order_.begin() + static_cast<std::ptrdiff_t>(last));
+    first = last;
+  }
+  std::vector<std::size_t> rank(vertex_count, std::numeric_limits<std::size_t>::max());
+  for (std::size_t i = 0; i < order_.size(); ++i) rank[order_[i]] = i;
+  // Each edge anchors its later end at its earlier one.
+  std::vector<std::size_t> count(order_.size() + 1, 0);
+  free_edges_.clear();
   for (const LimitedEdge& edge : edges_) {
+    const std::size_t ra = rank[edge.spring.a], rb = rank[edge.spring.b];
+    if (ra == std::numeric_limits<std::size_t>::max()) {
+      free_edges_.push_back(edge);
+    } else {
+      ++count[std::max(ra, rb) + 1];
+    }
+  }
+  anchor_begin_.assign(order_.size() + 1, 0);
+  for (std::size_t i = 0; i < order_.size(); ++i) anchor_begin_[i + 1] = anchor_begin_[i] + count[i + 1];
+  anchors_.resize(anchor_begin_.back());
+  std::vector<std::size_t> next(anchor_begin_.begin(), anchor_begin_.end() - 1);
+  for (const LimitedEdge& edge : edges_) {
+    const std::size_t ra = rank[edge.spring.a], rb = rank[edge.spring.b];
+    if (ra == std::numeric_limits<std::size_t>::max()) continue;
+    LimitedEdge anchored = edge;
+    if (ra > rb) std::swap(anchored.spring.a, anchored.spring.b);
+    anchors_[next[std::max(ra, rb)]++] = anchored;
+  }
+  order_valid_ = true;
+}
+
+// PBD's distance constraint made one-sided (Mueller et al. 2007, section 3.3; Provot 1995's strain limit as
+// a projection), swept once per substep outwards from the held vertices. Each vertex, in order of its graph
+// distance from the holds, is projected onto the balls of radius limit x rest around its anchors (its
+// neighbours earlier in that order), which have their final positions already: the unilateral projection of
+// long range attachments (Kim, Chentanez and Mueller 2012) and follow-the-leader (Mueller et al. 2012), so
+// that what an edge near the holds gives back is not pulled long again by the edges beyond it. A
+// mass-weighted Gauss-Seidel pass over the edges instead leaves a 100 x 100 corner hang's whip at 1.24 times
+// the rest length (docs/results.md, "Stretch limit"). Cycling over a vertex's anchors a few times reaches a
+// point within all their balls (alternating projections onto convex sets). An anchor that is held takes the
+// springs' kernel, whose held end's share goes into its impulse; a move towards a free anchor hands the
+// momentum it takes out of the cloth to the impulse of the vertex's root (its nearest hold), as if the
+// anchors between were rigid, so that the pin and grasp forces include the limit's pull (a cloth hanging at
+// the limit still has its weight on its pins). Parts that no hold reaches are mass-weighted. The squared
+// length is compared first, so that an inactive edge (at rest, all of them) costs no square root.
+void StretchLimitStage::solve(SolverState& state, const SubstepContext&) {
+  if (!order_valid_) orderFromHeldVertices(state.inverse_masses);
+  constexpr int kAnchorCycles = 4;
+  Vec3* x = state.positions.data();
+  const double* w = state.inverse_masses.data();
+  const XpbdSubstep hard{0.0, 0.0};  // compliance 0 and no damping: alpha~ and gamma vanish
+  for (std::size_t i = 0; i < order_.size(); ++i) {
+    const VertexIndex v = order_[i];
+    if (w[v] == 0.0) continue;
+    const LimitedEdge* begin = anchors_.data() + anchor_begin_[i];
+    const LimitedEdge* end = anchors_.data() + anchor_begin_[i + 1];
+    for (int cycle = 0; cycle < kAnchorCycles; ++cycle) {
+      bool moved = false;
+      for (const LimitedEdge* edge = begin; edge != end; ++edge) {
+        const VertexIndex anchor = edge->spring.a;
+        const Vec3 d = x[v] - x[anchor];
+        const double length_squared = d.squaredNorm();
+        if (!(length_squared > edge->max_length_squared)) continue;
+        moved = true;
+        if (w[anchor] == 0.0) {
+          double lambda = 0.0;
+          solveDistanceSpring(edge->spring, hard, x, state.previous_positions.data(), w, &lambda,
+                              state.held_impulse.data());
+        } else {
+          const Vec3 before = x[v];
+          x[v] = x[anchor] + (edge->spring.rest_length / std::sqrt(length_squared)) * d;
+          state.held_impulse[root_[v]] -= (x[v] - before) / w[v];
+        }
+      }
+      if (!moved) break;
+    }
+  }
+  for (const LimitedEdge& edge : free_edges_) {
     if (!((x[edge.spring.a] - x[edge.spring.b]).squaredNorm() > edge.max_length_squared)) continue;
     double lambda = 0.0;
-    solveDistanceSpring(edge.spring, hard, x, state.previous_positions.data(), state.inverse_masses.data(),
-                        &lambda, state.held_impulse.data());
+    solveDistanceSpring(edge.spring, hard, x, state.previous_positions.data(), w, &lambda,
+                        state.held_impulse.data());
   }
 }
 

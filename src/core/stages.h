@@ -117,10 +117,10 @@ class FoldStopStage : public ConstraintStage {
   FoldStops stops_;
 };
 
-/// The strain limit (docs/algorithm.md "Stretch limit"): a mesh edge longer than `limit` times its rest
-/// length is projected back to that length, once per substep after the iterations and before the fold stops.
-/// Hard one-sided constraints, active only while violated (no multipliers). They act where the membrane's
-/// single iteration cannot carry a whip's load along the cloth within the substep.
+/// The strain limit (docs/algorithm.md "Stretch limit"): no mesh edge leaves it longer than `limit` times its
+/// rest length. Once per substep after the iterations and the fold stops, in one sweep outwards from the held
+/// vertices. Hard one-sided constraints, active only while violated (no multipliers). They act where the
+/// membrane's single iteration cannot carry a whip's load along the cloth within the substep.
 class StretchLimitStage : public ConstraintStage {
  public:
   StretchLimitStage(const MeshTopology& topology, const std::vector<Vec3>& rest_positions, double limit);
@@ -128,13 +128,29 @@ class StretchLimitStage : public ConstraintStage {
   StagePhase phase() const override { return StagePhase::kAfterIterations; }
   std::size_t constraintCount() const override { return edges_.size(); }
   void solve(SolverState& state, const SubstepContext& context) override;
+  void heldChanged(VertexIndex v, bool held) override;
 
  private:
   struct LimitedEdge {
     DistanceSpring spring;      // rest length: the limit, m
     double max_length_squared;  // m^2
   };
-  std::vector<LimitedEdge> edges_;
+  /// Sorts the vertices that a held vertex reaches by their graph distance from the held vertices (then by
+  /// index) and gives each its edges to the vertices before it in that order, its anchors; the other edges
+  /// (of parts that no held vertex reaches) go to free_edges_.
+  void orderFromHeldVertices(const std::vector<double>& inverse_masses);
+
+  const MeshTopology& topology_;
+  std::vector<LimitedEdge> edges_;  // every mesh edge with a rest length, in topology order
+  /// Reached vertices in solve order; vertex order_[i]'s anchors are anchors_[anchor_begin_[i],
+  /// anchor_begin_[i + 1]), each with spring.a the anchor and spring.b the vertex.
+  std::vector<VertexIndex> order_;
+  std::vector<std::size_t> anchor_begin_;
+  std::vector<LimitedEdge> anchors_;
+  std::vector<LimitedEdge> free_edges_;
+  /// Per vertex: the held vertex that its breadth-first level counts from (the nearest hold, by edges).
+  std::vector<VertexIndex> root_;
+  bool order_valid_ = false;
 };
 
 /// The SBD strain triangles (Green strain, or the normalised variants of the options), colour by colour.

@@ -159,12 +159,15 @@ TEST(FoldStops, AClothFallingFromACornerFlipsNoTriangleAndOverstretchesNoEdgeAtA
 }
 
 // At 100 x 100 interior triangles used to shear to 7-10 % of their area for a step (1.48-1.80 s): the strain
-// kernel's area floor keeps them at a quarter (green_strain_batch.h). A test of its own, so that the
+// kernel's area floor keeps them at a quarter (green_strain_batch.h). The whip at the bottom of the swing
+// (1.6 s) took edges to 1.59 times their rest length without the stretch limit, and to 1.24 with a
+// mass-weighted pass of it; the sweep outwards from the pin keeps them at 1.2. A test of its own, so that the
 // sanitizer build (test/native), where it takes 90 s, can leave it out.
-TEST(FoldStops, AHundredByHundredClothFallingFromACornerCollapsesNoTriangle) {
+TEST(FoldStops, AHundredByHundredClothFallingFromACornerCollapsesNoTriangleAndOverstretchesNoEdge) {
   const CornerFall fall = fallFromACorner(100);
   EXPECT_EQ(fall.worst, 0) << fall.worst << " flipped or collapsed triangles at step " << fall.worst_step;
   EXPECT_TRUE(fall.fell);
+  EXPECT_LE(fall.worst_stretch, 1.2 + 1e-9);
 }
 
 // The same fall at the default options, self-collision on: the stops then watch only the triangles beside held

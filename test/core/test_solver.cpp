@@ -2,6 +2,7 @@
 // independence of the time discretisation, robustness on degenerate states, determinism.
 #include <gtest/gtest.h>
 #include <sbd_cloth/core/cloth_solver.h>
+#include <sbd_cloth/core/topology.h>
 
 #include <atomic>
 #include <cmath>
@@ -196,6 +197,33 @@ TEST(ClothSolver, HangingClothPinForceEqualsItsWeight) {
   }
 }
 
+// A membrane a thousand times softer than the default hangs more than 20 % long under its own weight, so the
+// stretch limit (docs/algorithm.md "Stretch limit") holds it at rest: every edge ends at 1.2 times its rest
+// length at most, measured from the positions, and the pins still carry the cloth's weight, since the limit's
+// one-sided moves hand their reaction to the hold that anchors them.
+TEST(ClothSolver, ASoftClothIsHeldAtTheStretchLimitAndItsPinsCarryItsWeight) {
+  const int n = 10;
+  SolverOptions options;
+  options.stretch_compliance = 4.0;  // 1 N/m
+  options.shear_compliance = 40.0;
+  options.bending.spring_compliance = 0.1;
+  options.self_collision.enabled = false;
+  const ClothMesh mesh = hangingGrid(n);
+  ClothSolver solver(mesh, options);
+  hangFromTopCornersAndSettle(solver, n);
+  const MeshTopology topology(mesh);
+  double worst = 0.0;
+  for (const Edge& edge : topology.edges()) {
+    worst = std::max(worst, (solver.positions()[edge.a] - solver.positions()[edge.b]).norm() /
+                                (mesh.positions[edge.a] - mesh.positions[edge.b]).norm());
+  }
+  EXPECT_GT(worst, 1.19);  // the limit holds the cloth, not the membrane
+  EXPECT_LE(worst, 1.2 + 1e-9);
+  const double weight = solver.totalMass() * kGravity;
+  const Vec3 total = patchForce(solver, true) + patchForce(solver, false);
+  EXPECT_NEAR(total.z(), -weight, 0.02 * weight);
+}
+
 TEST(ClothSolver, KinematicGroupMovesItsVerticesExactlyAndReportsTheLoad) {
   const int n = 8;
   ClothSolver solver(hangingGrid(n), SolverOptions());
@@ -356,11 +384,11 @@ TEST(ClothSolver, NonFiniteStepIsRolledBackAndReported) {
 }
 
 // The stage list of constraint_stage.h: bending first, the strain triangles last among the iterated stages,
-// the fold stops, self-collision and then the obstacle contacts once per substep after them; counts come from
-// the stages.
+// the fold stops, the stretch limit, self-collision and then the obstacle contacts once per substep after
+// them; counts come from the stages.
 TEST(ClothSolver, StagesRunInTheDocumentedOrder) {
-  const std::vector<std::string> after = {"bending rigidity", "strain triangles", "stretch limit",
-                                          "fold stops",       "self-collision",   "obstacle contacts"};
+  const std::vector<std::string> after = {"bending rigidity", "strain triangles", "fold stops",
+                                          "stretch limit",    "self-collision",   "obstacle contacts"};
   auto with = [&](const char* bending) {
     std::vector<std::string> names{bending};
     names.insert(names.end(), after.begin(), after.end());

@@ -60,7 +60,7 @@ target_link_options(core_sanitized PUBLIC ${SANITIZERS})
 set(test_self_collision_sanitized_arguments --gtest_filter=-SelfCollisionSolver.ClothFallingFromACornerOverItself)
 # Likewise the 100 x 100 corner fall of the fold stops (2.5 s in the catkin build, 90 s under the sanitizers): the
 # 25 x 25 and 50 x 50 falls take the same code paths.
-set(test_fold_stops_sanitized_arguments --gtest_filter=-FoldStops.AHundredByHundredClothFallingFromACornerCollapsesNoTriangle)
+set(test_fold_stops_sanitized_arguments --gtest_filter=-FoldStops.AHundredByHundredClothFallingFromACornerCollapsesNoTriangleAndOverstretchesNoEdge)
 # And test_solver's comparison of 1, 2 and 3 threads (6 s in the catkin build, 119 s under the sanitizers, the
 # longest of these suites, which put the test command 1.5 s over its 20 minutes): every chunk body it runs on TBB's
 # workers runs inline, with the same bounds, in the one-thread tests here; what it checks, bit-identical results,

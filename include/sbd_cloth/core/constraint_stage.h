@@ -15,10 +15,10 @@
 //   2. "strain triangles" (iterated; StrainTriangleStage: SBD Green strain in SIMD batches of four
 //      vertex-disjoint triangles, or the normalised variants one triangle at a time, colour by colour). Last
 //      among the iterated stages, so that the membrane has the last word in every iteration;
-//   3. "stretch limit" (once per substep after the iterations; StretchLimitStage: no mesh edge leaves the
-//      substep longer than 1.2 times its rest length);
-//   4. "fold stops" (once per substep after the iterations; FoldStopStage: no triangle leaves the substep
+//   3. "fold stops" (once per substep after the iterations; FoldStopStage: no triangle leaves the substep
 //      folded over all its neighbours, fold_stops.h);
+//   4. "stretch limit" (once per substep after the iterations; StretchLimitStage: no mesh edge leaves it
+//      longer than 1.2 times its rest length, swept outwards from the held vertices);
 //   5. "self-collision" (once per substep after the iterations; SelfCollisionStage, whose broad phase runs
 //      once per step before the substeps);
 //   6. "obstacle contacts" (once per substep after the iterations; ObstacleContactStage: obstacles moving
