@@ -374,11 +374,32 @@ void StretchLimitStage::orderFromHeldVertices(const std::vector<double>& inverse
 // springs' kernel, whose held end's share goes into its impulse; a move towards a free anchor hands the
 // momentum it takes out of the cloth to the impulse of the vertex's root (its nearest hold), as if the
 // anchors between were rigid, so that the pin and grasp forces include the limit's pull (a cloth hanging at
-// the limit still has its weight on its pins). Parts that no hold reaches are mass-weighted. The squared
-// length is compared first, so that an inactive edge (at rest, all of them) costs no square root.
+// the limit still has its weight on its pins). Parts that no hold reaches are mass-weighted. Where holds pull
+// the cloth apart (a vertex cannot reach all its anchors), the sweep would leave the whole extension to the
+// seam between them: the substep is restored and gets the mass-weighted pass instead, which spreads it. A
+// substep with no edge beyond the limit (at rest, all of them) costs one squared length per edge.
 void StretchLimitStage::solve(SolverState& state, const SubstepContext&) {
+  const Vec3* x = state.positions.data();
+  const auto beyond = [x](const LimitedEdge& edge) {
+    return (x[edge.spring.a] - x[edge.spring.b]).squaredNorm() > edge.max_length_squared;
+  };
+  if (std::none_of(edges_.begin(), edges_.end(), beyond)) return;  // at rest: every substep
   if (!order_valid_) orderFromHeldVertices(state.inverse_masses);
+  saved_positions_ = state.positions;
+  saved_held_impulse_ = state.held_impulse;
+  if (sweepFromHolds(state)) {
+    projectMassWeighted(free_edges_, state);
+  } else {
+    state.positions.swap(saved_positions_);
+    state.held_impulse.swap(saved_held_impulse_);
+    projectMassWeighted(edges_, state);
+  }
+}
+
+bool StretchLimitStage::sweepFromHolds(SolverState& state) const {
   constexpr int kAnchorCycles = 4;
+  // A vertex left this much beyond an anchor after its cycles is pulled apart by two holds.
+  constexpr double kConflictSquared = 1.01 * 1.01;
   Vec3* x = state.positions.data();
   const double* w = state.inverse_masses.data();
   const XpbdSubstep hard{0.0, 0.0};  // compliance 0 and no damping: alpha~ and gamma vanish
@@ -387,8 +408,9 @@ void StretchLimitStage::solve(SolverState& state, const SubstepContext&) {
     if (w[v] == 0.0) continue;
     const LimitedEdge* begin = anchors_.data() + anchor_begin_[i];
     const LimitedEdge* end = anchors_.data() + anchor_begin_[i + 1];
+    bool moved = false;
     for (int cycle = 0; cycle < kAnchorCycles; ++cycle) {
-      bool moved = false;
+      moved = false;
       for (const LimitedEdge* edge = begin; edge != end; ++edge) {
         const VertexIndex anchor = edge->spring.a;
         const Vec3 d = x[v] - x[anchor];
@@ -407,12 +429,23 @@ void StretchLimitStage::solve(SolverState& state, const SubstepContext&) {
       }
       if (!moved) break;
     }
+    if (!moved) continue;
+    for (const LimitedEdge* edge = begin; edge != end; ++edge) {
+      if ((x[v] - x[edge->spring.a]).squaredNorm() > kConflictSquared * edge->max_length_squared)
+        return false;
+    }
   }
-  for (const LimitedEdge& edge : free_edges_) {
+  return true;
+}
+
+void StretchLimitStage::projectMassWeighted(const std::vector<LimitedEdge>& edges, SolverState& state) {
+  Vec3* x = state.positions.data();
+  const XpbdSubstep hard{0.0, 0.0};
+  for (const LimitedEdge& edge : edges) {
     if (!((x[edge.spring.a] - x[edge.spring.b]).squaredNorm() > edge.max_length_squared)) continue;
     double lambda = 0.0;
-    solveDistanceSpring(edge.spring, hard, x, state.previous_positions.data(), w, &lambda,
-                        state.held_impulse.data());
+    solveDistanceSpring(edge.spring, hard, x, state.previous_positions.data(), state.inverse_masses.data(),
+                        &lambda, state.held_impulse.data());
   }
 }
 

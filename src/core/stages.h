@@ -139,6 +139,11 @@ class StretchLimitStage : public ConstraintStage {
   /// index) and gives each its edges to the vertices before it in that order, its anchors; the other edges
   /// (of parts that no held vertex reaches) go to free_edges_.
   void orderFromHeldVertices(const std::vector<double>& inverse_masses);
+  /// The sweep outwards from the holds (see solve()). False if a vertex is pulled apart by anchors it cannot
+  /// all reach (two holds farther apart than the limit lets the cloth between them be).
+  bool sweepFromHolds(SolverState& state) const;
+  /// One Gauss-Seidel pass over `edges`, the correction split by inverse mass.
+  static void projectMassWeighted(const std::vector<LimitedEdge>& edges, SolverState& state);
 
   const MeshTopology& topology_;
   std::vector<LimitedEdge> edges_;  // every mesh edge with a rest length, in topology order
@@ -151,6 +156,7 @@ class StretchLimitStage : public ConstraintStage {
   /// Per vertex: the held vertex that its breadth-first level counts from (the nearest hold, by edges).
   std::vector<VertexIndex> root_;
   bool order_valid_ = false;
+  std::vector<Vec3> saved_positions_, saved_held_impulse_;  // the substep's state before the sweep
 };
 
 /// The SBD strain triangles (Green strain, or the normalised variants of the options), colour by colour.

@@ -224,6 +224,42 @@ TEST(ClothSolver, ASoftClothIsHeldAtTheStretchLimitAndItsPinsCarryItsWeight) {
   EXPECT_NEAR(total.z(), -weight, 0.02 * weight);
 }
 
+// Two grasps that pull a cloth's top corners 1.5 m apart ask for more than the limit allows between them: the
+// sweep from each hold would make its half rigid and leave the whole extension to the seam where the halves
+// meet (35 edges at up to 9.9 times their rest length). The limit falls back to the mass-weighted pass there,
+// and the stretch spreads over the cloth (187 edges past 1.2, none past 2.2).
+TEST(ClothSolver, TwoGraspsPullingPastTheStretchLimitSpreadTheStretchInsteadOfTearingASeam) {
+  const int n = 25;
+  SolverOptions options;
+  options.self_collision.enabled = false;
+  const ClothMesh mesh = hangingGrid(n);
+  ClothSolver solver(mesh, options);
+  const GroupId left = solver.addKinematicGroup({0}, Isometry3::Identity());
+  const GroupId right = solver.addKinematicGroup({n - 1}, Isometry3::Identity());
+  for (int step = 0; step < 120; ++step) {
+    const double out = std::min(1.0, step / 60.0) * 0.25;  // 0.25 m each way over 1 s, then held
+    Isometry3 pose = Isometry3::Identity();
+    pose.translation() = Vec3(-out, 0.0, 0.0);
+    solver.setGroupTarget(left, pose);
+    pose.translation() = Vec3(out, 0.0, 0.0);
+    solver.setGroupTarget(right, pose);
+    solver.step(kStep);
+  }
+  const MeshTopology topology(mesh);
+  double worst = 0.0;
+  int past_limit = 0;
+  for (const Edge& edge : topology.edges()) {
+    const double stretch = (solver.positions()[edge.a] - solver.positions()[edge.b]).norm() /
+                           (mesh.positions[edge.a] - mesh.positions[edge.b]).norm();
+    worst = std::max(worst, stretch);
+    past_limit += stretch > 1.2 + 1e-6 ? 1 : 0;
+  }
+  EXPECT_LT(worst, 3.0);
+  EXPECT_GT(past_limit, 100);
+  EXPECT_GT(solver.groupForce(left).x(), 0.0);  // both pulled inwards
+  EXPECT_LT(solver.groupForce(right).x(), 0.0);
+}
+
 TEST(ClothSolver, KinematicGroupMovesItsVerticesExactlyAndReportsTheLoad) {
   const int n = 8;
   ClothSolver solver(hangingGrid(n), SolverOptions());
