@@ -9,7 +9,7 @@
 //                   [--json] [--hang corners|corner]
 //                   [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0]
 //                   [--tight-level 0] [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4]
-//                   [--obstacles] [--bending-rigidity 5e-6]
+//                   [--obstacles] [--bending-rigidity 5e-6] [--stretch-limit 1.2]
 // --obstacles runs every size twice, interleaved: without obstacles and pressed by 10 colliders (5 boxes, 5
 // capsules) plus a 20,000-triangle mesh sphere, and reports the share of the step the contact stage costs.
 //                   [--self-collision on|off|both]
@@ -57,6 +57,7 @@ struct BenchOptions {
   bool self_collision_off = true;
   std::vector<int> threads = {1};
   double bending_rigidity = -1.0;   // N m; < 0 = the solver's default (the cotton_shirting preset's), 0 = off
+  double stretch_limit = -1.0;      // < 0 = the solver's default (1.2), 0 = off
 };
 
 struct BenchResult {
@@ -87,7 +88,7 @@ struct BenchResult {
       " [--normalized] [--json] [--hang corners|corner]"
       " [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0] [--tight-level 0]"
       " [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4] [--obstacles]"
-      " [--bending-rigidity 5e-6]\n"
+      " [--bending-rigidity 5e-6] [--stretch-limit 1.2]\n"
       "  [--self-collision on|off|both] [--threads 1]\n");
   std::exit(status);
 }
@@ -175,6 +176,12 @@ BenchOptions parseArguments(int argc, char** argv) {
     } else if (flag == "--bending-rigidity") {
       const char* text = value();
       options.bending_rigidity = std::string(text) == "0" ? 0.0 : parseNumber(flag, text);  // 0: off
+    } else if (flag == "--stretch-limit") {
+      const char* text = value();
+      options.stretch_limit = std::string(text) == "0" ? 0.0 : parseNumber(flag, text);  // 0: off
+      if (options.stretch_limit != 0.0 && !(options.stretch_limit > 1.0))
+        usage(std::string("--stretch-limit needs a number > 1 (times the rest length) or 0 (off), got '") +
+              text + "'");
     } else if (flag == "--normalized") {
       options.normalized = true;
     } else if (flag == "--self-collision") {
@@ -269,6 +276,7 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench, int threads, bo
   options.self_collision.enabled = self_collision;
   options.threads = threads;
   if (bench.bending_rigidity >= 0.0) options.bending_rigidity = bench.bending_rigidity;
+  if (bench.stretch_limit >= 0.0) options.stretch_limit = bench.stretch_limit;
   const sbd_cloth::ClothMesh mesh = sbd_cloth::makeGridMesh(grid);
   const auto build_start = std::chrono::steady_clock::now();
   sbd_cloth::ClothSolver solver(mesh, options);

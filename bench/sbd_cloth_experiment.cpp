@@ -11,10 +11,12 @@
 //                        [--presets cotton_shirting,denim,...] [--seconds 3] [--rate 60]
 //                        [--savings-level 4] [--mesh-dir DIR] [--out DIR] [--json] [--compression-springs]
 //                        [--substeps 10] [--spring-compliance 1e-4] [--bending-rigidity 5e-6] [--specimens 4]
+//                        [--stretch-limit 1.2]
 // The meshes experiment reads disc.obj and hexagon_uv.obj from --mesh-dir (and builds a jittered and a
 // quad-triangulated square itself), by default the package's share
-// directory next to the executable (<prefix>/share/sbd_cloth/meshes for <prefix>/lib/sbd_cloth/), where the build
-// copies them (devel space) and `catkin_make install` installs them: no path of the source tree is compiled in.
+// directory next to the executable (<prefix>/share/sbd_cloth/meshes for <prefix>/lib/sbd_cloth/), where the
+// build copies them (devel space) and `catkin_make install` installs them: no path of the source tree is
+// compiled in.
 // --experiment self_collision (not in the default list, it has its own fixed scenes and durations): the fold
 // in half at 2 m/s and the crumple, with self-collision on and off.
 #include "fabric_experiments.h"
@@ -68,6 +70,7 @@ struct Options {
   std::vector<std::string> presets;  // cantilever and drape_meter; empty = every preset
   double bending_rigidity = -1.0;    // < 0 = the solver's default (the cotton_shirting preset's)
   int specimens = 4;                 // drape_meter: specimens (noise seeds) per preset and resolution
+  double stretch_limit = -1.0;       // < 0 = the solver's default (1.2), 0 = off
 };
 
 /// <prefix>/share/sbd_cloth/meshes for this executable at <prefix>/lib/sbd_cloth/sbd_cloth_experiment.
@@ -85,10 +88,11 @@ std::string defaultMeshDir() {
   std::fprintf(
       out,
       "usage: sbd_cloth_experiment [--experiment hang_corner,drape,lod_savings,"
-      "material,meshes,cantilever,drape_meter,self_collision] [--n 25,50,100] [--models none,crossover,dihedral,isometric,"
+      "material,meshes,cantilever,drape_meter,self_collision] [--n 25,50,100] [--models "
+      "none,crossover,dihedral,isometric,"
       "adaptive,lod] [--presets cotton_shirting,denim,...] [--seconds 3] [--rate 60] [--savings-level 4] "
       "[--mesh-dir DIR] [--out DIR] [--json] [--compression-springs] [--substeps 10] "
-      "[--spring-compliance 1e-4] [--bending-rigidity 5e-6] [--specimens 4]\n");
+      "[--spring-compliance 1e-4] [--bending-rigidity 5e-6] [--specimens 4] [--stretch-limit 1.2]\n");
   std::exit(status);
 }
 
@@ -178,6 +182,13 @@ Options parseArguments(int argc, char** argv) {
       options.specimens = static_cast<int>(specimens);
     } else if (flag == "--spring-compliance") {
       options.spring_compliance = positiveNumber(flag, value());
+    } else if (flag == "--stretch-limit") {
+      const std::string text = value();
+      char* end = nullptr;
+      options.stretch_limit = std::strtod(text.c_str(), &end);
+      if (end == text.c_str() || *end != '\0' || !std::isfinite(options.stretch_limit) ||
+          !(options.stretch_limit == 0.0 || options.stretch_limit > 1.0))
+        usage("--stretch-limit needs a number > 1 (times the rest length) or 0 (off), got '" + text + "'");
     } else {
       usage("unknown argument '" + flag + "'");
     }
@@ -349,8 +360,8 @@ Run simulate(const Scene& scene, const SolverOptions& options, const Options& ru
   return result;
 }
 
-/// The solver options of one run: defaults, the model, and --compression-springs, --substeps and
-/// --spring-compliance, which apply to every run.
+/// The solver options of one run: defaults, the model, and --compression-springs, --substeps,
+/// --spring-compliance, --bending-rigidity and --stretch-limit, which apply to every run.
 SolverOptions modelOptions(BendingModel model, const Options& run) {
   SolverOptions options;
   // The paper's figures have no self-contacts to speak of and were measured without self-collision (the
@@ -362,6 +373,7 @@ SolverOptions modelOptions(BendingModel model, const Options& run) {
   if (run.substeps > 0) options.substeps = run.substeps;
   if (run.spring_compliance > 0.0) options.bending.spring_compliance = run.spring_compliance;
   if (run.bending_rigidity >= 0.0) options.bending_rigidity = run.bending_rigidity;
+  if (run.stretch_limit >= 0.0) options.stretch_limit = run.stretch_limit;
   return options;
 }
 

@@ -53,6 +53,11 @@ solver:
   # Speed limit of free vertices, m/s (> 0): bounds the energy an unstable setting or a teleported grasp can
   # pump into the cloth. Default: 100.
   max_speed: 100.0
+  # No mesh edge leaves a substep longer than this times its rest length (> 1; 0 = off): one iteration per
+  # substep carries a whip's load along a fine mesh too slowly, and this bounds what it leaves (docs/algorithm.md
+  # "Stretch limit"). Far beyond cloth hanging under its own weight at every preset; raise it for a knit that a
+  # grasp pulls further than 20 %. Default: 1.2. Live-tunable.
+  stretch_limit: 1.2
   # Solver threads (integer >= 0; 0 = all cores). Every count gives bit-identical results. Default: 1 (measured:
   # on a loaded 2-core machine the second thread pays less than the marker thread it competes with, see
   # docs/results.md "Speed"). Fixed after start-up.

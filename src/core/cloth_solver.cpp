@@ -12,16 +12,6 @@
 #include "stages.h"
 
 namespace sbd_cloth {
-namespace {
-
-/// Edge length over rest length that no mesh edge leaves a substep beyond (StretchLimitStage): well above the
-/// strain of cloth hanging under its own weight at every preset (the softest, knit_jersey at 25.5 N/m,
-/// strains about 7 % at the top of a 1 m drop), so it acts only in whips, where one iteration per substep
-/// cannot carry the load along a fine mesh in time; a knit pulled harder than that is capped. 1.2 is the
-/// bound of issue 15's target (docs/results.md "Stretch limit").
-constexpr double kStretchLimit = 1.2;
-
-}  // namespace
 
 ClothSolver::ClothSolver(const ClothMesh& mesh, const SolverOptions& options) : options_(options) {
   const std::string problems = options.validate();
@@ -115,9 +105,9 @@ void ClothSolver::buildStages(const ClothMesh& mesh) {
   stages_.push_back(std::make_unique<StrainTriangleStage>(triangles_, state_.vertexCount()));
   // After the iterations, before the contacts: no triangle leaves the substep folded over all its neighbours.
   stages_.push_back(std::make_unique<FoldStopStage>(FoldStops(mesh, *topology_)));
-  // Then no mesh edge leaves the substep stretched beyond kStretchLimit (after the stops, whose openings move
-  // vertices).
-  stages_.push_back(std::make_unique<StretchLimitStage>(*topology_, mesh.positions, kStretchLimit));
+  // Then no mesh edge leaves the substep stretched beyond options.stretch_limit (after the stops, whose
+  // openings move vertices).
+  stages_.push_back(std::make_unique<StretchLimitStage>(*topology_, mesh.positions));
   auto self_collision = std::make_unique<SelfCollisionStage>(mesh.triangles, *topology_, mesh.positions);
   self_collision_ = self_collision.get();
   stages_.push_back(std::move(self_collision));

@@ -48,6 +48,8 @@ std::string SolverOptions::validate() const {
   require(finite_at_least(deformation_damping, 0.0), "deformation_damping", ">= 0 1/s", deformation_damping);
   require(finite_at_least(air_drag, 0.0), "air_drag", ">= 0 1/s", air_drag);
   require(std::isfinite(max_speed) && max_speed > 0.0, "max_speed", "> 0 m/s", max_speed);
+  require(stretch_limit == 0.0 || (std::isfinite(stretch_limit) && stretch_limit > 1.0), "stretch_limit",
+          "> 1 (times the rest length) or 0 (off)", stretch_limit);
   require(finite_at_least(collision_thickness, 0.0), "collision_thickness", ">= 0 m", collision_thickness);
   require(bending.loose_level == 0 || bending.loose_level >= 2, "bending.loose_level",
           "0 (automatic) or >= 2", bending.loose_level);

@@ -288,16 +288,24 @@ void FoldStopStage::solve(SolverState& state, const SubstepContext& context) {
 
 // --- stretch limit -----------------------------------------------------------------------------------------
 
-StretchLimitStage::StretchLimitStage(const MeshTopology& topology, const std::vector<Vec3>& rest_positions,
-                                     double limit)
+StretchLimitStage::StretchLimitStage(const MeshTopology& topology, const std::vector<Vec3>& rest_positions)
     : topology_(topology) {
   edges_.reserve(topology.edges().size());
   for (const Edge& edge : topology.edges()) {
     const double rest = (rest_positions[edge.a] - rest_positions[edge.b]).norm();
-    // A hard (compliance 0), tension-only spring whose rest length is the limit.
-    if (rest > 0.0)
-      edges_.push_back({{edge.a, edge.b, limit * rest, 0.0, true}, limit * limit * rest * rest});
+    // A hard (compliance 0), tension-only spring whose rest length is the limit (setLimit()).
+    if (rest > 0.0) edges_.push_back({{edge.a, edge.b, rest, 0.0, true}, rest * rest, rest});
   }
+}
+
+void StretchLimitStage::setLimit(double limit) {
+  for (std::vector<LimitedEdge>* edges : {&edges_, &anchors_, &free_edges_}) {
+    for (LimitedEdge& edge : *edges) {
+      edge.spring.rest_length = limit * edge.rest_length;
+      edge.max_length_squared = edge.spring.rest_length * edge.spring.rest_length;
+    }
+  }
+  limit_ = limit;
 }
 
 void StretchLimitStage::heldChanged(VertexIndex, bool) { order_valid_ = false; }
@@ -378,7 +386,10 @@ void StretchLimitStage::orderFromHeldVertices(const std::vector<double>& inverse
 // the cloth apart (a vertex cannot reach all its anchors), the sweep would leave the whole extension to the
 // seam between them: the substep is restored and gets the mass-weighted pass instead, which spreads it. A
 // substep with no edge beyond the limit (at rest, all of them) costs one squared length per edge.
-void StretchLimitStage::solve(SolverState& state, const SubstepContext&) {
+void StretchLimitStage::solve(SolverState& state, const SubstepContext& context) {
+  const double limit = context.options->stretch_limit;
+  if (limit == 0.0) return;  // off
+  if (limit != limit_) setLimit(limit);
   const Vec3* x = state.positions.data();
   const auto beyond = [x](const LimitedEdge& edge) {
     return (x[edge.spring.a] - x[edge.spring.b]).squaredNorm() > edge.max_length_squared;

@@ -117,13 +117,14 @@ class FoldStopStage : public ConstraintStage {
   FoldStops stops_;
 };
 
-/// The strain limit (docs/algorithm.md "Stretch limit"): no mesh edge leaves it longer than `limit` times its
-/// rest length. Once per substep after the iterations and the fold stops, in one sweep outwards from the held
-/// vertices. Hard one-sided constraints, active only while violated (no multipliers). They act where the
-/// membrane's single iteration cannot carry a whip's load along the cloth within the substep.
+/// The strain limit (docs/algorithm.md "Stretch limit"): no mesh edge leaves it longer than
+/// options.stretch_limit times its rest length (0: off). Once per substep after the iterations and the fold
+/// stops, in one sweep outwards from the held vertices. Hard one-sided constraints, active only while
+/// violated (no multipliers). They act where the membrane's single iteration cannot carry a whip's load along
+/// the cloth within the substep.
 class StretchLimitStage : public ConstraintStage {
  public:
-  StretchLimitStage(const MeshTopology& topology, const std::vector<Vec3>& rest_positions, double limit);
+  StretchLimitStage(const MeshTopology& topology, const std::vector<Vec3>& rest_positions);
   const char* name() const override { return "stretch limit"; }
   StagePhase phase() const override { return StagePhase::kAfterIterations; }
   std::size_t constraintCount() const override { return edges_.size(); }
@@ -132,9 +133,12 @@ class StretchLimitStage : public ConstraintStage {
 
  private:
   struct LimitedEdge {
-    DistanceSpring spring;      // rest length: the limit, m
+    DistanceSpring spring;      // rest length: the limit times the edge's rest length, m
     double max_length_squared;  // m^2
+    double rest_length;         // m
   };
+  /// Sets every edge's limit to `limit` times its rest length.
+  void setLimit(double limit);
   /// Sorts the vertices that a held vertex reaches by their graph distance from the held vertices (then by
   /// index) and gives each its edges to the vertices before it in that order, its anchors; the other edges
   /// (of parts that no held vertex reaches) go to free_edges_.
@@ -156,6 +160,7 @@ class StretchLimitStage : public ConstraintStage {
   /// Per vertex: the held vertex that its breadth-first level counts from (the nearest hold, by edges).
   std::vector<VertexIndex> root_;
   bool order_valid_ = false;
+  double limit_ = 0.0;                                      // of edges_, anchors_ and free_edges_
   std::vector<Vec3> saved_positions_, saved_held_impulse_;  // the substep's state before the sweep
 };
 

@@ -160,6 +160,7 @@ bool ClothNode::init() {
   config.strain_damping = solver_options.strain_damping;
   config.deformation_damping = solver_options.deformation_damping;
   config.air_drag = solver_options.air_drag;
+  config.stretch_limit = solver_options.stretch_limit;
   config.self_collision_thickness = solver_options.self_collision.thickness;
   config.self_collision_friction = solver_options.self_collision.friction;
   reconfigure_server_->updateConfig(config);  // start from the start-up parameters, not the .cfg defaults
@@ -346,6 +347,7 @@ void ClothNode::onReconfigure(const ClothConfig& config, uint32_t /*level*/) {
   options.strain_damping = config.strain_damping;
   options.deformation_damping = config.deformation_damping;
   options.air_drag = config.air_drag;
+  options.stretch_limit = config.stretch_limit;
   options.self_collision.thickness = config.self_collision_thickness;
   options.self_collision.friction = config.self_collision_friction;
   pending_options_ = options;  // applied by the next tick, between two steps

@@ -20,6 +20,7 @@ constexpr std::pair<const char*, const char*> kOptionKeys[] = {
     {"substeps", "solver/substeps"},
     {"iterations", "solver/iterations"},
     {"max_speed", "solver/max_speed"},
+    {"stretch_limit", "solver/stretch_limit"},
     {"threads", "solver/threads"},
     {"gravity", "solver/gravity"},
     {"areal_density", "material/areal_density"},
@@ -275,6 +276,8 @@ SolverOptions loadSolverOptions(const ros::NodeHandle& nh) {
   o.substeps = readInt(nh, "solver/substeps", o.substeps, "(substeps per tick, >= 1)");
   o.iterations = readInt(nh, "solver/iterations", o.iterations, "(iterations per substep, >= 1)");
   o.max_speed = readDouble(nh, "solver/max_speed", o.max_speed, "(> 0, in m/s)");
+  o.stretch_limit =
+      readDouble(nh, "solver/stretch_limit", o.stretch_limit, "(> 1, times the rest length, or 0 = off)");
   o.threads = readInt(nh, "solver/threads", o.threads, "(solver threads, >= 0; 0 = all cores)");
   const std::vector<double> gravity = readDoubleList(
       nh, "solver/gravity", 3, {o.gravity.x(), o.gravity.y(), o.gravity.z()}, "[x, y, z] in m/s^2");
@@ -395,10 +398,14 @@ std::string describeSolverOptions(const SolverOptions& o) {
   out << o.substeps << " substeps x " << o.iterations << " iteration(s), " << o.threads
       << (o.threads == 0 ? " (all cores)" : "") << " thread(s), gravity " << formatVec(o.gravity)
       << " m/s^2, areal density " << o.areal_density << " kg/m^2, stretch / shear compliance "
-      << o.stretch_compliance << " / " << o.shear_compliance << " m/N, bending rigidity " << o.bending_rigidity
-      << " N m, damping strain " << o.strain_damping
-      << " s, deformation " << o.deformation_damping << " 1/s, air drag " << o.air_drag
-      << " 1/s, contact thickness " << o.collision_thickness << " m, bending model "
+      << o.stretch_compliance << " / " << o.shear_compliance << " m/N, bending rigidity "
+      << o.bending_rigidity << " N m, damping strain " << o.strain_damping << " s, deformation "
+      << o.deformation_damping << " 1/s, air drag " << o.air_drag << " 1/s, stretch limit ";
+  if (o.stretch_limit > 0.0)
+    out << o.stretch_limit << " x rest length";
+  else
+    out << "off";
+  out << ", contact thickness " << o.collision_thickness << " m, bending model "
       << bendingModelName(o.bending.model) << " (pin ring " << o.bending.pin_ring << "), self-collision ";
   if (o.self_collision.enabled) {
     out << "on (thickness ";

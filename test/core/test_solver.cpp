@@ -8,7 +8,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <new>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -197,6 +199,16 @@ TEST(ClothSolver, HangingClothPinForceEqualsItsWeight) {
   }
 }
 
+/// The longest mesh edge over its rest length.
+double worstStretch(const ClothSolver& solver, const ClothMesh& mesh, const MeshTopology& topology) {
+  double worst = 0.0;
+  for (const Edge& edge : topology.edges()) {
+    worst = std::max(worst, (solver.positions()[edge.a] - solver.positions()[edge.b]).norm() /
+                                (mesh.positions[edge.a] - mesh.positions[edge.b]).norm());
+  }
+  return worst;
+}
+
 // A membrane a thousand times softer than the default hangs more than 20 % long under its own weight, so the
 // stretch limit (docs/algorithm.md "Stretch limit") holds it at rest: every edge ends at 1.2 times its rest
 // length at most, measured from the positions, and the pins still carry the cloth's weight, since the limit's
@@ -212,16 +224,26 @@ TEST(ClothSolver, ASoftClothIsHeldAtTheStretchLimitAndItsPinsCarryItsWeight) {
   ClothSolver solver(mesh, options);
   hangFromTopCornersAndSettle(solver, n);
   const MeshTopology topology(mesh);
-  double worst = 0.0;
-  for (const Edge& edge : topology.edges()) {
-    worst = std::max(worst, (solver.positions()[edge.a] - solver.positions()[edge.b]).norm() /
-                                (mesh.positions[edge.a] - mesh.positions[edge.b]).norm());
-  }
+  const double worst = worstStretch(solver, mesh, topology);
   EXPECT_GT(worst, 1.19);  // the limit holds the cloth, not the membrane
   EXPECT_LE(worst, 1.2 + 1e-9);
   const double weight = solver.totalMass() * kGravity;
   const Vec3 total = patchForce(solver, true) + patchForce(solver, false);
   EXPECT_NEAR(total.z(), -weight, 0.02 * weight);
+
+  // solver/stretch_limit is live: a lower limit holds the cloth at it (within 2 %: in a substep where the
+  // sweeps from the two pins disagree, the mass-weighted pass leaves up to 1 % over), 0 lets it go.
+  SolverOptions tighter = solver.options();
+  tighter.stretch_limit = 1.1;
+  solver.setOptions(tighter);
+  run(solver, 0.5);
+  EXPECT_LE(worstStretch(solver, mesh, topology), 1.1 * 1.02);
+  EXPECT_GT(worstStretch(solver, mesh, topology), 1.09);
+  SolverOptions off = solver.options();
+  off.stretch_limit = 0.0;
+  solver.setOptions(off);
+  run(solver, 2.0);
+  EXPECT_GT(worstStretch(solver, mesh, topology), 1.25);
 }
 
 // Two grasps that pull a cloth's top corners 1.5 m apart ask for more than the limit allows between them: the
@@ -556,6 +578,21 @@ TEST(ClothSolver, SpeedLimitBoundsAThrownVertex) {
   EXPECT_FALSE(solver.metrics().recovered);
   options.max_speed = 0.0;
   EXPECT_EQ(options.validate(), "max_speed must be > 0 m/s, got 0");
+}
+
+// 1 would forbid any stretch at all; 0 switches the limit off.
+TEST(SolverOptions, StretchLimitIsAboveOneOrZero) {
+  SolverOptions options;
+  for (const double limit : {1.0, 0.5, -1.0, std::numeric_limits<double>::infinity()}) {
+    options.stretch_limit = limit;
+    std::ostringstream expected;
+    expected << "stretch_limit must be > 1 (times the rest length) or 0 (off), got " << limit;
+    EXPECT_EQ(options.validate(), expected.str());
+  }
+  for (const double limit : {0.0, 1.05, 1.2, 3.0}) {
+    options.stretch_limit = limit;
+    EXPECT_EQ(options.validate(), "") << limit;
+  }
 }
 
 TEST(ClothSolver, NormalisedVariantsHangToo) {

@@ -91,6 +91,11 @@ class BrokenConfigTest(unittest.TestCase):
     def test_negative_threads(self):
         self.run_refused('broken_threads', '/broken_threads/solver/threads: expected >= 0 (0 = all cores), got -1')
 
+    def test_stretch_limit_of_one(self):
+        # A limit of 1 would forbid any stretch at all: > 1, or 0 to switch it off.
+        self.run_refused('broken_stretch_limit', '/broken_stretch_limit/solver/stretch_limit: expected > 1 (times '
+                                                 'the rest length) or 0 (off), got 1')
+
     def test_fractional_threads(self):
         self.run_refused('broken_threads_fraction',
                          '/broken_threads_fraction/solver/threads: expected an integer (solver threads, >= 0; 0 = '

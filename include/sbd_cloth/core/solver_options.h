@@ -121,6 +121,13 @@ struct SolverOptions {
   /// handling moves this fast; the limit keeps an unstable configuration (e.g. very stiff, dense springs at
   /// too few substeps) or a teleported grasp from pumping energy into the cloth without bound.
   double max_speed = 100.0;
+  /// Edge length over rest length that no mesh edge leaves a substep beyond (the stretch limit,
+  /// docs/algorithm.md "Stretch limit"), > 1, or 0 to switch it off. One iteration per substep carries a
+  /// whip's load along a fine mesh too slowly (a 100 x 100 cloth falling from a corner stretched edges
+  /// to 1.59 without it). The default 1.2 lies far beyond cloth hanging under its own weight at every preset
+  /// (the softest, knit_jersey at 25.5 N/m, strains about 7 % at the top of a 1 m drop); a knit that a grasp
+  /// pulls further needs a higher limit. Live: takes effect at the next substep.
+  double stretch_limit = 1.2;
 
   // --- contact ---
   /// Distance the cloth keeps from obstacle surfaces, m.
