@@ -401,8 +401,9 @@ void StretchLimitStage::solve(SolverState& state, const SubstepContext& context)
   if (sweepFromHolds(state)) {
     projectMassWeighted(free_edges_, state);
   } else {
-    state.positions.swap(saved_positions_);
-    state.held_impulse.swap(saved_held_impulse_);
+    // Copied back, not swapped: the state's arrays stay where the solver and the other stages have them.
+    state.positions = saved_positions_;
+    state.held_impulse = saved_held_impulse_;
     projectMassWeighted(edges_, state);
   }
 }

@@ -18,7 +18,7 @@
 //   3. "fold stops" (once per substep after the iterations; FoldStopStage: no triangle leaves the substep
 //      folded over all its neighbours, fold_stops.h);
 //   4. "stretch limit" (once per substep after the iterations; StretchLimitStage: no mesh edge leaves it
-//      longer than 1.2 times its rest length, swept outwards from the held vertices);
+//      longer than options.stretch_limit (1.2) times its rest length, swept outwards from the held vertices);
 //   5. "self-collision" (once per substep after the iterations; SelfCollisionStage, whose broad phase runs
 //      once per step before the substeps);
 //   6. "obstacle contacts" (once per substep after the iterations; ObstacleContactStage: obstacles moving
