@@ -396,19 +396,17 @@ void StretchLimitStage::solve(SolverState& state, const SubstepContext& context)
   };
   if (std::none_of(edges_.begin(), edges_.end(), beyond)) return;  // at rest: every substep
   if (!order_valid_) orderFromHeldVertices(state.inverse_masses);
-  saved_positions_ = state.positions;
-  saved_held_impulse_ = state.held_impulse;
+  undo_.clear();
   if (sweepFromHolds(state)) {
     projectMassWeighted(free_edges_, state);
   } else {
-    // Copied back, not swapped: the state's arrays stay where the solver and the other stages have them.
-    state.positions = saved_positions_;
-    state.held_impulse = saved_held_impulse_;
+    // Back to the state before the sweep: each overwritten value, newest first.
+    for (auto entry = undo_.rbegin(); entry != undo_.rend(); ++entry) *entry->first = entry->second;
     projectMassWeighted(edges_, state);
   }
 }
 
-bool StretchLimitStage::sweepFromHolds(SolverState& state) const {
+bool StretchLimitStage::sweepFromHolds(SolverState& state) {
   constexpr int kAnchorCycles = 4;
   // A vertex left this much beyond an anchor after its cycles is pulled apart by two holds.
   constexpr double kConflictSquared = 1.01 * 1.01;
@@ -429,6 +427,9 @@ bool StretchLimitStage::sweepFromHolds(SolverState& state) const {
         const double length_squared = d.squaredNorm();
         if (!(length_squared > edge->max_length_squared)) continue;
         moved = true;
+        undo_.emplace_back(&x[v], x[v]);
+        Vec3& impulse = state.held_impulse[w[anchor] == 0.0 ? anchor : root_[v]];
+        undo_.emplace_back(&impulse, impulse);
         if (w[anchor] == 0.0) {
           double lambda = 0.0;
           solveDistanceSpring(edge->spring, hard, x, state.previous_positions.data(), w, &lambda,
@@ -436,7 +437,7 @@ bool StretchLimitStage::sweepFromHolds(SolverState& state) const {
         } else {
           const Vec3 before = x[v];
           x[v] = x[anchor] + (edge->spring.rest_length / std::sqrt(length_squared)) * d;
-          state.held_impulse[root_[v]] -= (x[v] - before) / w[v];
+          impulse -= (x[v] - before) / w[v];
         }
       }
       if (!moved) break;

@@ -11,6 +11,7 @@
 #include <sbd_cloth/core/strain_triangle.h>
 
 #include <memory>
+#include <utility>
 #include <vector>
 
 namespace sbd_cloth {
@@ -143,9 +144,10 @@ class StretchLimitStage : public ConstraintStage {
   /// index) and gives each its edges to the vertices before it in that order, its anchors; the other edges
   /// (of parts that no held vertex reaches) go to free_edges_.
   void orderFromHeldVertices(const std::vector<double>& inverse_masses);
-  /// The sweep outwards from the holds (see solve()). False if a vertex is pulled apart by anchors it cannot
-  /// all reach (two holds farther apart than the limit lets the cloth between them be).
-  bool sweepFromHolds(SolverState& state) const;
+  /// The sweep outwards from the holds (see solve()), logging what it overwrites in undo_. False if a vertex
+  /// is pulled apart by anchors it cannot all reach (two holds farther apart than the limit lets the cloth
+  /// between them be).
+  bool sweepFromHolds(SolverState& state);
   /// One Gauss-Seidel pass over `edges`, the correction split by inverse mass.
   static void projectMassWeighted(const std::vector<LimitedEdge>& edges, SolverState& state);
 
@@ -161,7 +163,9 @@ class StretchLimitStage : public ConstraintStage {
   std::vector<VertexIndex> root_;
   bool order_valid_ = false;
   double limit_ = 0.0;                                      // of edges_, anchors_ and free_edges_
-  std::vector<Vec3> saved_positions_, saved_held_impulse_;  // the substep's state before the sweep
+  /// What the sweep overwrote (a position or a held impulse, and its value before), in order, so that a sweep
+  /// that ends in a conflict can be undone without copying the whole state first.
+  std::vector<std::pair<Vec3*, Vec3>> undo_;
 };
 
 /// The SBD strain triangles (Green strain, or the normalised variants of the options), colour by colour.
