@@ -10,18 +10,23 @@
 #include <sbd_cloth/core/bending.h>
 #include <sbd_cloth/core/bending_kernels.h>
 
+#include <cstdint>
+#include <cstring>
+
 #include "green_strain_batch.h"
 
 namespace sbd_cloth {
 
-/// Rest data of up to four springs that share no vertex and have no held end, lane by lane. Unused lanes
-/// (count < 4) repeat lane 0 and are never written back.
+/// Rest data of up to four springs of a SpringNetwork that share no vertex and have no held end, lane by
+/// lane, in 72 bytes: a spring's compliance is the network's scale times its rest length squared
+/// (SpringNetwork::complianceScale()), so it is computed in the kernel, in the same order of operations,
+/// instead of stored (the former 160-byte batch with aligned lanes of compliance and tension-only flags was
+/// 58 MB at 250 x 250). Unused lanes (count < 4) repeat lane 0 and are never written back.
 struct SpringBatch {
-  kernel::Lanes rest_length;   ///< m
-  kernel::Lanes compliance;    ///< alpha, m/N
-  kernel::Lanes tension_only;  ///< 1 for a tension-only spring, else 0
+  double rest_length[kernel::kLanes];  ///< m
   VertexIndex a[kernel::kLanes], b[kernel::kLanes];
-  int count = 0;
+  std::uint8_t count = 0;
+  std::uint8_t tension_only = 0;  ///< bit k set: lane k's spring is tension-only
 };
 
 /// XPBD multipliers of a batch (wrapped so containers keep the vector alignment).
@@ -29,30 +34,53 @@ struct SpringBatchLambda {
   kernel::Lanes value;
 };
 
+/// The tension-only flags of a batch as lanes of 1 and 0, for each of the 16 values of its bits.
+struct TensionOnlyLanes {
+  kernel::Lanes value[16];
+};
+inline const TensionOnlyLanes kTensionOnlyLanes = [] {
+  TensionOnlyLanes table;
+  for (unsigned bits = 0; bits < 16; ++bits)
+    for (int lane = 0; lane < kernel::kLanes; ++lane)
+      table.value[bits][lane] = (bits >> lane) & 1u ? 1.0 : 0.0;
+  return table;
+}();
+
+/// Whether `s` can join a batch of a network with this compliance scale: its compliance is the one the kernel
+/// recomputes, to the bit.
+inline bool batchable(const DistanceSpring& s, double compliance_scale) {
+  return s.compliance == compliance_scale * s.rest_length * s.rest_length;
+}
+
+/// The batch of springs[0, count) (count 1 to 4), each batchable().
 inline SpringBatch makeSpringBatch(const DistanceSpring* const springs[], int count) {
   SpringBatch batch;
-  batch.count = count;
+  batch.count = static_cast<std::uint8_t>(count);
   for (int lane = 0; lane < kernel::kLanes; ++lane) {
     const DistanceSpring& s = *springs[lane < count ? lane : 0];
     batch.rest_length[lane] = s.rest_length;
-    batch.compliance[lane] = s.compliance;
-    batch.tension_only[lane] = s.tension_only ? 1.0 : 0.0;
     batch.a[lane] = s.a;
     batch.b[lane] = s.b;
+    if (s.tension_only) batch.tension_only |= static_cast<std::uint8_t>(1u << lane);
   }
   return batch;
 }
 
-/// One XPBD projection of the batch's springs. `positions`, `previous` and `inverse_masses` are the state's
-/// flat arrays (3 doubles per vertex for the positions).
+/// One XPBD projection of the batch's springs, of a network with compliance scale `compliance_scale`.
+/// `positions`, `previous` and `inverse_masses` are the state's flat arrays (3 doubles per vertex for the
+/// positions).
 template <bool kDamped>
-SBD_CLOTH_ALWAYS_INLINE inline void solveSpringBatch(const SpringBatch& batch, const XpbdSubstep& step,
-                                                     double* positions, const double* previous,
-                                                     const double* inverse_masses,
+SBD_CLOTH_ALWAYS_INLINE inline void solveSpringBatch(const SpringBatch& batch, double compliance_scale,
+                                                     const XpbdSubstep& step, double* positions,
+                                                     const double* previous, const double* inverse_masses,
                                                      SpringBatchLambda& lambda) {
   using kernel::L3;
   using kernel::Lanes;
   const int count = batch.count;
+  Lanes rest_length;
+  std::memcpy(&rest_length, batch.rest_length, sizeof rest_length);
+  const Lanes compliance = compliance_scale * rest_length * rest_length;  // as SpringNetwork::makeSpring
+  const Lanes tension_only = kTensionOnlyLanes.value[batch.tension_only & 15u];
   L3 xa, xb, va = {}, vb = {};
   Lanes wa, wb;
   for (int lane = 0; lane < kernel::kLanes; ++lane) {
@@ -83,15 +111,15 @@ SBD_CLOTH_ALWAYS_INLINE inline void solveSpringBatch(const SpringBatch& batch, c
   Lanes length = length_squared;  // every lane overwritten below
   for (int lane = 0; lane < kernel::kLanes; ++lane) length[lane] = std::sqrt(length_squared[lane]);
   // As solveDistanceSpring: nothing to do for a collapsed spring (no direction) or a slack tension-only one.
-  const auto solvable = (length > 1e-12) & ((batch.tension_only < half) | (batch.rest_length < length));
+  const auto solvable = (length > 1e-12) & ((tension_only < half) | (rest_length < length));
   const Lanes safe_length = kernel::select(solvable, length, one);
   const Lanes inverse_length = one / safe_length;
   const L3 n = inverse_length * d;
-  const Lanes alpha_tilde = step.inverse_h2 * batch.compliance;
-  const Lanes gamma = kDamped ? step.damping_over_h * batch.compliance : zero;
+  const Lanes alpha_tilde = step.inverse_h2 * compliance;
+  const Lanes gamma = kDamped ? step.damping_over_h * compliance : zero;
   Lanes rate = zero;
   if (kDamped) rate = gamma * kernel::dot(n, (xa - va) - (xb - vb));
-  const Lanes delta = (-(length - batch.rest_length) - alpha_tilde * lambda.value - rate) /
+  const Lanes delta = (-(length - rest_length) - alpha_tilde * lambda.value - rate) /
                       ((one + gamma) * (wa + wb) + alpha_tilde);
   const Lanes dlambda = kernel::select(solvable, delta, zero);
   lambda.value += dlambda;

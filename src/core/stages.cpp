@@ -64,16 +64,18 @@ SBD_CLOTH_CLONES void solveGreenStrainBatches(const GreenStrainBatch* batches, s
 }
 
 SBD_CLOTH_CLONES void solveSpringBatches(const SpringBatch* batches, std::size_t count,
-                                         const XpbdSubstep& step, bool damped, SpringBatchLambda* lambda,
-                                         double* positions, const double* previous,
+                                         double compliance_scale, const XpbdSubstep& step, bool damped,
+                                         SpringBatchLambda* lambda, double* positions, const double* previous,
                                          const double* inverse_masses) {
   for (std::size_t b = 0; b < count; ++b) {
     SpringBatchLambda zero_lambda = {};
     SpringBatchLambda& batch_lambda = lambda ? lambda[b] : zero_lambda;
     if (damped) {
-      solveSpringBatch<true>(batches[b], step, positions, previous, inverse_masses, batch_lambda);
+      solveSpringBatch<true>(batches[b], compliance_scale, step, positions, previous, inverse_masses,
+                             batch_lambda);
     } else {
-      solveSpringBatch<false>(batches[b], step, positions, previous, inverse_masses, batch_lambda);
+      solveSpringBatch<false>(batches[b], compliance_scale, step, positions, previous, inverse_masses,
+                              batch_lambda);
     }
   }
 }
@@ -129,22 +131,24 @@ void SpringStage::buildBatches(const SolverState& state) {
   std::vector<std::uint32_t> free_springs;
   free_springs.reserve(springs.size());
   held_springs_.clear();
+  const double compliance_scale = network_->complianceScale();
   for (std::size_t i = 0; i < springs.size(); ++i) {
-    if (w[springs[i].a] > 0.0 && w[springs[i].b] > 0.0) {
+    if (w[springs[i].a] > 0.0 && w[springs[i].b] > 0.0 && batchable(springs[i], compliance_scale)) {
       free_springs.push_back(static_cast<std::uint32_t>(i));
     } else {
       held_springs_.push_back(i);
     }
   }
-  const std::vector<int> colour =
+  std::vector<int> colour =
       greedyColours(free_springs.size(), state.vertexCount(), [&](std::size_t i, VertexIndex* v) {
         v[0] = springs[free_springs[i]].a;
         v[1] = springs[free_springs[i]].b;
         return 2;
       });
-  // The springs ordered by colour, each colour in spring order: a counting sort over the 256 colours (a
-  // comparison sort here was the larger part of the re-colouring after every grasp and release). Springs no
-  // colour was left for (a vertex in more than 256 free springs) come last and join the one-at-a-time list.
+  // The springs' indices in the network ordered by colour, each colour in spring order: a counting sort over
+  // the 256 colours (a comparison sort here was the larger part of the re-colouring after every grasp and
+  // release). The colouring's own lists are freed before the batches are allocated (at 250 x 250 they were
+  // 12 MB of the start-up's peak).
   std::vector<std::size_t> per_colour(257, 0);
   for (const int c : colour) ++per_colour[c < 0 ? 256 : c];
   std::vector<std::uint32_t> order(free_springs.size());
@@ -152,41 +156,39 @@ void SpringStage::buildBatches(const SolverState& state) {
     std::vector<std::size_t> next(257, 0);
     for (int c = 1; c <= 256; ++c) next[c] = next[c - 1] + per_colour[c - 1];
     for (std::size_t i = 0; i < colour.size(); ++i)
-      order[next[colour[i] < 0 ? 256 : colour[i]]++] = static_cast<std::uint32_t>(i);
+      order[next[colour[i] < 0 ? 256 : colour[i]]++] = free_springs[i];
   }
+  std::vector<std::uint32_t>().swap(free_springs);
+  std::vector<int>().swap(colour);
+  // Springs no colour was left for (a vertex in more than 256 free springs) come last and join the
+  // one-at-a-time list.
+  held_springs_.insert(held_springs_.end(), order.end() - static_cast<std::ptrdiff_t>(per_colour[256]),
+                       order.end());
+  int colours = 256;  // greedy colours are 0 .. colours - 1, none of them empty
+  while (colours > 0 && per_colour[colours - 1] == 0) --colours;
   // Exactly as many batches as needed: no growth by doubling (at 250 x 250 that transient was tens of MB of
   // peak memory). The storage of the last build is kept when it is large enough, so that a grasp or a release
   // does not fault in fresh pages.
   std::size_t batch_count = 0;
-  for (int c = 0; c < 256; ++c) batch_count += (per_colour[c] + kernel::kLanes - 1) / kernel::kLanes;
+  for (int c = 0; c < colours; ++c) batch_count += (per_colour[c] + kernel::kLanes - 1) / kernel::kLanes;
   batches_.clear();
   if (batches_.capacity() < batch_count) {
     std::vector<SpringBatch>().swap(batches_);
     batches_.reserve(batch_count);
   }
   colour_begin_.clear();
-  int current = -1;
   const DistanceSpring* members[kernel::kLanes];
-  int count = 0;
-  auto flush = [&] {
-    if (count > 0) batches_.push_back(makeSpringBatch(members, count));
-    count = 0;
-  };
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    const int c = colour[order[k]];
-    if (c < 0) {
-      held_springs_.push_back(free_springs[order[k]]);
-      continue;
+  std::size_t begin = 0;
+  for (int c = 0; c < colours; ++c) {
+    colour_begin_.push_back(batches_.size());
+    const std::size_t end = begin + per_colour[c];
+    for (std::size_t k = begin; k < end; k += kernel::kLanes) {
+      const auto lanes = static_cast<int>(std::min<std::size_t>(kernel::kLanes, end - k));
+      for (int lane = 0; lane < lanes; ++lane) members[lane] = &springs[order[k + lane]];
+      batches_.push_back(makeSpringBatch(members, lanes));
     }
-    if (c != current) {
-      flush();
-      colour_begin_.push_back(batches_.size());
-      current = c;
-    }
-    members[count++] = &springs[free_springs[order[k]]];
-    if (count == kernel::kLanes) flush();
+    begin = end;
   }
-  flush();
   colour_begin_.push_back(batches_.size());
   std::sort(held_springs_.begin(), held_springs_.end());
   // The multipliers exist only while substeps iterate (beginSubstep): at one iteration they start at zero in
@@ -208,6 +210,7 @@ void SpringStage::beginSubstep(const SolverState& state, const SubstepContext& c
 void SpringStage::solve(SolverState& state, const SubstepContext& context) {
   const XpbdSubstep step{context.inverse_h2, context.damping_over_h};
   const bool damped = context.damping_over_h > 0.0;
+  const double compliance_scale = network_->complianceScale();
   double* x = state.positions[0].data();
   const double* previous = state.previous_positions[0].data();
   const double* w = state.inverse_masses.data();
@@ -215,7 +218,7 @@ void SpringStage::solve(SolverState& state, const SubstepContext& context) {
     const std::size_t first = colour_begin_[c];
     context.parallel->forChunks(
         colour_begin_[c + 1] - first, kBatchesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
-          solveSpringBatches(batches_.data() + first + begin, end - begin, step, damped,
+          solveSpringBatches(batches_.data() + first + begin, end - begin, compliance_scale, step, damped,
                              context.accumulate_lambda ? lambda_.data() + first + begin : nullptr, x,
                              previous, w);
         });
@@ -493,6 +496,10 @@ void StrainTriangleStage::buildSolveOrder(std::size_t vertex_count) {
 
   batches_.clear();
   colour_begin_.clear();
+  // Full batches plus one partial batch per colour: a vector grown by doubling instead held both copies at
+  // once (7.3 MB of the start-up's peak at 250 x 250). Only vertex-disjointness breaks inside the last colour
+  // go beyond this.
+  batches_.reserve((triangles_.size() + kernel::kLanes - 1) / kernel::kLanes + kMaxColors);
   for (std::size_t first = 0; first < solve_order_.size();) {
     if (first == 0 || color[solve_order_[first]] != color[solve_order_[first - 1]])
       colour_begin_.push_back(batches_.size());

@@ -227,11 +227,15 @@ TEST(BendingKernels, SpringBatchMatchesTheReferenceKernelLaneByLane) {
   }
   start[7] = start[6] + 0.5 * (rest[7] - rest[6]);  // spring 3 is compressed to half its rest length
   std::vector<double> inverse_masses = {40, 60, 50, 70, 45, 55, 65, 35};
+  // The batch recomputes each compliance as the network does (SpringNetwork::makeSpring): scale * l * l.
+  const double compliance_scale = 1e-4;
   std::vector<DistanceSpring> springs;
   for (int k = 0; k < 4; ++k) {
     const double length = (rest[2 * k] - rest[2 * k + 1]).norm();
-    springs.push_back({2 * k, 2 * k + 1, length, 1e-6 * (k + 1), k == 3});
+    springs.push_back({2 * k, 2 * k + 1, length, compliance_scale * length * length, k == 3});
+    ASSERT_TRUE(batchable(springs.back(), compliance_scale));
   }
+  EXPECT_FALSE(batchable({0, 1, 0.1, 2e-6, false}, compliance_scale));
   const double h = 1.0 / 600.0;
   for (const int count : {4, 3}) {
     for (const double beta : {0.0, 0.01}) {
@@ -248,11 +252,11 @@ TEST(BendingKernels, SpringBatchMatchesTheReferenceKernelLaneByLane) {
       std::vector<Vec3> actual = start;
       SpringBatchLambda lambda = {};
       if (beta > 0.0) {
-        solveSpringBatch<true>(batch, step, actual[0].data(), previous[0].data(), inverse_masses.data(),
-                               lambda);
+        solveSpringBatch<true>(batch, compliance_scale, step, actual[0].data(), previous[0].data(),
+                               inverse_masses.data(), lambda);
       } else {
-        solveSpringBatch<false>(batch, step, actual[0].data(), previous[0].data(), inverse_masses.data(),
-                                lambda);
+        solveSpringBatch<false>(batch, compliance_scale, step, actual[0].data(), previous[0].data(),
+                                inverse_masses.data(), lambda);
       }
       for (int v = 0; v < 8; ++v) {
         EXPECT_LT((actual[v] - expected[v]).norm(), 1e-14) << "vertex " << v << " beta " << beta;

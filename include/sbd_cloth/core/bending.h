@@ -102,6 +102,8 @@ class SpringNetwork {
   std::size_t staticCount() const { return static_count_; }
   std::size_t tightCount() const { return springs_.size() - static_count_; }
   const BendingLevels& levels() const { return levels_; }
+  /// Every spring's compliance is this times its rest length squared (m/N per m^2).
+  double complianceScale() const { return compliance_scale_; }
   /// Every spring's pair, sorted: for comparing networks.
   std::vector<VertexPair> sortedPairs() const;
 
