@@ -127,7 +127,7 @@ SpringNetwork::SpringNetwork(const MeshTopology& topology, const std::vector<Vec
 
 DistanceSpring SpringNetwork::makeSpring(VertexIndex a, VertexIndex b, bool tension_only) const {
   const double length = (rest_positions_[a] - rest_positions_[b]).norm();
-  return {a, b, length, compliance_scale_ * length * length, tension_only};
+  return {a, b, length, tension_only};
 }
 
 SpringNetwork SpringNetwork::crossover(const ClothMesh& mesh, const MeshTopology& topology, double compliance,
@@ -218,7 +218,6 @@ void SpringNetwork::setHeld(VertexIndex v, bool held) {
 
 void SpringNetwork::setCompliance(double compliance) {
   compliance_scale_ = compliance * scale_per_compliance_;
-  for (DistanceSpring& s : springs_) s.compliance = compliance_scale_ * s.rest_length * s.rest_length;
 }
 
 std::vector<VertexPair> SpringNetwork::sortedPairs() const {

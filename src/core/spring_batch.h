@@ -46,13 +46,7 @@ inline const TensionOnlyLanes kTensionOnlyLanes = [] {
   return table;
 }();
 
-/// Whether `s` can join a batch of a network with this compliance scale: its compliance is the one the kernel
-/// recomputes, to the bit.
-inline bool batchable(const DistanceSpring& s, double compliance_scale) {
-  return s.compliance == compliance_scale * s.rest_length * s.rest_length;
-}
-
-/// The batch of springs[0, count) (count 1 to 4), each batchable().
+/// The batch of springs[0, count) (count 1 to 4) of one network.
 inline SpringBatch makeSpringBatch(const DistanceSpring* const springs[], int count) {
   SpringBatch batch;
   batch.count = static_cast<std::uint8_t>(count);
@@ -79,7 +73,7 @@ SBD_CLOTH_ALWAYS_INLINE inline void solveSpringBatch(const SpringBatch& batch, d
   const int count = batch.count;
   Lanes rest_length;
   std::memcpy(&rest_length, batch.rest_length, sizeof rest_length);
-  const Lanes compliance = compliance_scale * rest_length * rest_length;  // as SpringNetwork::makeSpring
+  const Lanes compliance = compliance_scale * rest_length * rest_length;  // as SpringNetwork::compliance()
   const Lanes tension_only = kTensionOnlyLanes.value[batch.tension_only & 15u];
   L3 xa, xb, va = {}, vb = {};
   Lanes wa, wb;

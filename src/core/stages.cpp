@@ -131,9 +131,8 @@ void SpringStage::buildBatches(const SolverState& state) {
   std::vector<std::uint32_t> free_springs;
   free_springs.reserve(springs.size());
   held_springs_.clear();
-  const double compliance_scale = network_->complianceScale();
   for (std::size_t i = 0; i < springs.size(); ++i) {
-    if (w[springs[i].a] > 0.0 && w[springs[i].b] > 0.0 && batchable(springs[i], compliance_scale)) {
+    if (w[springs[i].a] > 0.0 && w[springs[i].b] > 0.0) {
       free_springs.push_back(static_cast<std::uint32_t>(i));
     } else {
       held_springs_.push_back(i);
@@ -226,7 +225,8 @@ void SpringStage::solve(SolverState& state, const SubstepContext& context) {
   LambdaSource lambda{context.accumulate_lambda, held_lambda_.data(), {}};
   const std::vector<DistanceSpring>& springs = network_->springs();
   for (std::size_t k = 0; k < held_springs_.size(); ++k) {
-    solveDistanceSpring(springs[held_springs_[k]], step, state.positions.data(),
+    const DistanceSpring& spring = springs[held_springs_[k]];
+    solveDistanceSpring(spring, network_->compliance(spring), step, state.positions.data(),
                         state.previous_positions.data(), w, lambda.at(k, 1), state.held_impulse.data());
   }
 }
@@ -297,7 +297,7 @@ StretchLimitStage::StretchLimitStage(const MeshTopology& topology, const std::ve
   for (const Edge& edge : topology.edges()) {
     const double rest = (rest_positions[edge.a] - rest_positions[edge.b]).norm();
     // A hard (compliance 0), tension-only spring whose rest length is the limit (setLimit()).
-    if (rest > 0.0) edges_.push_back({{edge.a, edge.b, rest, 0.0, true}, rest * rest, rest});
+    if (rest > 0.0) edges_.push_back({{edge.a, edge.b, rest, true}, rest * rest, rest});
   }
 }
 
@@ -435,7 +435,7 @@ bool StretchLimitStage::sweepFromHolds(SolverState& state) {
         undo_.emplace_back(&impulse, impulse);
         if (w[anchor] == 0.0) {
           double lambda = 0.0;
-          solveDistanceSpring(edge->spring, hard, x, state.previous_positions.data(), w, &lambda,
+          solveDistanceSpring(edge->spring, 0.0, hard, x, state.previous_positions.data(), w, &lambda,
                               state.held_impulse.data());
         } else {
           const Vec3 before = x[v];
@@ -460,8 +460,8 @@ void StretchLimitStage::projectMassWeighted(const std::vector<LimitedEdge>& edge
   for (const LimitedEdge& edge : edges) {
     if (!((x[edge.spring.a] - x[edge.spring.b]).squaredNorm() > edge.max_length_squared)) continue;
     double lambda = 0.0;
-    solveDistanceSpring(edge.spring, hard, x, state.previous_positions.data(), state.inverse_masses.data(),
-                        &lambda, state.held_impulse.data());
+    solveDistanceSpring(edge.spring, 0.0, hard, x, state.previous_positions.data(),
+                        state.inverse_masses.data(), &lambda, state.held_impulse.data());
   }
 }
 

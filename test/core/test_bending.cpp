@@ -191,15 +191,15 @@ TEST(BendingKernels, StiffSpringReachesItsRestLengthAndTensionOnlyIgnoresCompres
   Vec3 held[2] = {Vec3::Zero(), Vec3::Zero()};
   double lambda = 0.0;
   const XpbdSubstep step{3600.0, 0.0};
-  solveDistanceSpring({0, 1, 1.0, 0.0, true}, step, x, previous, w, &lambda, held);
+  solveDistanceSpring({0, 1, 1.0, true}, 0.0, step, x, previous, w, &lambda, held);
   EXPECT_NEAR(x[1].x(), 1.0, 1e-12);
   EXPECT_EQ(x[0], Vec3::Zero());
   // grad_a C dlambda = (-1, 0, 0) * -1: the spring pulls the support towards the cloth.
   EXPECT_NEAR(held[0].x(), 1.0, 1e-12);
   x[1] = Vec3(0.5, 0, 0);
-  solveDistanceSpring({0, 1, 1.0, 0.0, true}, step, x, previous, w, &lambda, held);
+  solveDistanceSpring({0, 1, 1.0, true}, 0.0, step, x, previous, w, &lambda, held);
   EXPECT_EQ(x[1], Vec3(0.5, 0, 0));
-  solveDistanceSpring({0, 1, 1.0, 0.0, false}, step, x, previous, w, &lambda, held);
+  solveDistanceSpring({0, 1, 1.0, false}, 0.0, step, x, previous, w, &lambda, held);
   EXPECT_NEAR(x[1].x(), 1.0, 1e-12);
 }
 
@@ -227,15 +227,13 @@ TEST(BendingKernels, SpringBatchMatchesTheReferenceKernelLaneByLane) {
   }
   start[7] = start[6] + 0.5 * (rest[7] - rest[6]);  // spring 3 is compressed to half its rest length
   std::vector<double> inverse_masses = {40, 60, 50, 70, 45, 55, 65, 35};
-  // The batch recomputes each compliance as the network does (SpringNetwork::makeSpring): scale * l * l.
+  // Each compliance is the network's scale times the rest length squared (SpringNetwork::compliance()).
   const double compliance_scale = 1e-4;
   std::vector<DistanceSpring> springs;
   for (int k = 0; k < 4; ++k) {
     const double length = (rest[2 * k] - rest[2 * k + 1]).norm();
-    springs.push_back({2 * k, 2 * k + 1, length, compliance_scale * length * length, k == 3});
-    ASSERT_TRUE(batchable(springs.back(), compliance_scale));
+    springs.push_back({2 * k, 2 * k + 1, length, k == 3});
   }
-  EXPECT_FALSE(batchable({0, 1, 0.1, 2e-6, false}, compliance_scale));
   const double h = 1.0 / 600.0;
   for (const int count : {4, 3}) {
     for (const double beta : {0.0, 0.01}) {
@@ -244,7 +242,8 @@ TEST(BendingKernels, SpringBatchMatchesTheReferenceKernelLaneByLane) {
       std::vector<Vec3> held(8, Vec3::Zero());
       double expected_lambda[4] = {0, 0, 0, 0};
       for (int k = 0; k < count; ++k) {
-        solveDistanceSpring(springs[k], step, expected.data(), previous.data(), inverse_masses.data(),
+        solveDistanceSpring(springs[k], compliance_scale * springs[k].rest_length * springs[k].rest_length,
+                            step, expected.data(), previous.data(), inverse_masses.data(),
                             &expected_lambda[k], held.data());
       }
       const DistanceSpring* members[4] = {&springs[0], &springs[1], &springs[2], &springs[3]};

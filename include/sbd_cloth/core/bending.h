@@ -18,13 +18,14 @@
 
 namespace sbd_cloth {
 
-/// An XPBD distance constraint |x_a - x_b| = rest_length with compliance `compliance` (m/N); a tension-only
-/// spring acts only while |x_a - x_b| > rest_length (a long-range attachment, Kim et al. 2012).
+/// An XPBD distance constraint |x_a - x_b| = rest_length; a tension-only spring acts only while
+/// |x_a - x_b| > rest_length (a long-range attachment, Kim et al. 2012). Its compliance is not stored: a
+/// network's springs all have the network's scale times their rest length squared
+/// (SpringNetwork::compliance()), so 24 bytes a spring instead of 32 (1.45 million springs at 250 x 250).
 struct DistanceSpring {
   VertexIndex a;
   VertexIndex b;
-  double rest_length;
-  double compliance;
+  double rest_length;  ///< m
   bool tension_only;
 };
 
@@ -104,6 +105,10 @@ class SpringNetwork {
   const BendingLevels& levels() const { return levels_; }
   /// Every spring's compliance is this times its rest length squared (m/N per m^2).
   double complianceScale() const { return compliance_scale_; }
+  /// The XPBD compliance of one of the network's springs, m/N.
+  double compliance(const DistanceSpring& s) const {
+    return compliance_scale_ * s.rest_length * s.rest_length;
+  }
   /// Every spring's pair, sorted: for comparing networks.
   std::vector<VertexPair> sortedPairs() const;
 

@@ -20,7 +20,7 @@ struct XpbdSubstep {
 };
 
 /// |x_a - x_b| - rest_length = 0 (Mueller et al. 2007, section 3.3, in XPBD form).
-inline void solveDistanceSpring(const DistanceSpring& s, const XpbdSubstep& step, Vec3* x,
+inline void solveDistanceSpring(const DistanceSpring& s, double compliance, const XpbdSubstep& step, Vec3* x,
                                 const Vec3* previous, const double* w, double* lambda, Vec3* held_impulse) {
   const double wa = w[s.a], wb = w[s.b];
   const double w_sum = wa + wb;
@@ -30,8 +30,8 @@ inline void solveDistanceSpring(const DistanceSpring& s, const XpbdSubstep& step
   if (!(length > 1e-12)) return;
   if (s.tension_only && length <= s.rest_length) return;
   const Vec3 n = (1.0 / length) * d;  // grad_a C = n, grad_b C = -n (one division, as the SIMD batches)
-  const double alpha_tilde = s.compliance * step.inverse_h2;
-  const double gamma = s.compliance * step.damping_over_h;
+  const double alpha_tilde = compliance * step.inverse_h2;
+  const double gamma = compliance * step.damping_over_h;
   const double rate = gamma != 0.0 ? gamma * n.dot((x[s.a] - previous[s.a]) - (x[s.b] - previous[s.b])) : 0.0;
   const double dlambda =
       (-(length - s.rest_length) - alpha_tilde * *lambda - rate) / ((1.0 + gamma) * w_sum + alpha_tilde);
