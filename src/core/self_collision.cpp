@@ -1,13 +1,15 @@
 #include <sbd_cloth/core/self_collision.h>
 
-#include "box_pairs.h"
-
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
+
+#include "box_pairs.h"
+#include "green_strain_batch.h"  // kernel::Lanes: four doubles, with the portable fallback
 
 namespace sbd_cloth {
 namespace {
@@ -242,6 +244,87 @@ bool solveEdgeEdgeContact(Vec3* const x[4], const Vec3* const previous[4], const
   }
   const double coefficient[4] = {1.0 - s, s, -(1.0 - u), -u};
   return resolveProximity(x, previous, w, coefficient, normal, separation, thickness, friction);
+}
+
+// --- motion boxes ------------------------------------------------------------------------------------------
+
+namespace {
+
+using kernel::Lanes;
+
+SBD_CLOTH_ALWAYS_INLINE inline Lanes loadLanes(const double* p) {
+  Lanes v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+SBD_CLOTH_ALWAYS_INLINE inline void storeLanes(double* p, const Lanes& v) { std::memcpy(p, &v, sizeof v); }
+// std::min and std::max lane by lane, which is what Eigen's cwiseMin, cwiseMax and Array::min(scalar) compute
+// (b < a ? b : a): the boxes are those of the former Eigen code to the bit.
+SBD_CLOTH_ALWAYS_INLINE inline Lanes minLanes(const Lanes& a, const Lanes& b) {
+  return kernel::select(b < a, b, a);
+}
+SBD_CLOTH_ALWAYS_INLINE inline Lanes maxLanes(const Lanes& a, const Lanes& b) {
+  return kernel::select(a < b, b, a);
+}
+SBD_CLOTH_ALWAYS_INLINE inline bool anyPositive(const Lanes& v) {
+#if SBD_CLOTH_SIMD
+  const Lanes zero = {};
+  const auto positive = v > zero;
+  return (positive[0] | positive[1] | positive[2] | positive[3]) != 0;
+#else
+  for (int lane = 0; lane < kernel::kLanes; ++lane) {
+    if (v[lane] > 0.0) return true;
+  }
+  return false;
+#endif
+}
+void storeVec3(double* p, const Vec3& v) {
+  p[0] = v.x();
+  p[1] = v.y();
+  p[2] = v.z();
+  p[3] = 0.0;
+}
+
+}  // namespace
+
+SelfCollision::MotionBox SelfCollision::MotionBox::empty() {
+  const Vec3 inf = Vec3::Constant(std::numeric_limits<double>::infinity());
+  MotionBox box;
+  for (double* bound : {box.lo, box.linear_lo, box.quadratic_lo}) storeVec3(bound, inf);
+  for (double* bound : {box.hi, box.linear_hi, box.quadratic_hi}) storeVec3(bound, -inf);
+  return box;
+}
+
+SelfCollision::MotionBox SelfCollision::MotionBox::of(const Vec3& lo, const Vec3& hi, const Vec3& linear,
+                                                      const Vec3& quadratic) {
+  MotionBox box;
+  storeVec3(box.lo, lo);
+  storeVec3(box.hi, hi);
+  storeVec3(box.linear_lo, linear);
+  storeVec3(box.linear_hi, linear);
+  storeVec3(box.quadratic_lo, quadratic);
+  storeVec3(box.quadratic_hi, quadratic);
+  return box;
+}
+
+// Inline here: every use is in this file, and apart() is the broad phase's most frequent test.
+SBD_CLOTH_ALWAYS_INLINE inline void SelfCollision::MotionBox::add(const MotionBox& other) {
+  storeLanes(lo, minLanes(loadLanes(lo), loadLanes(other.lo)));
+  storeLanes(hi, maxLanes(loadLanes(hi), loadLanes(other.hi)));
+  storeLanes(linear_lo, minLanes(loadLanes(linear_lo), loadLanes(other.linear_lo)));
+  storeLanes(linear_hi, maxLanes(loadLanes(linear_hi), loadLanes(other.linear_hi)));
+  storeLanes(quadratic_lo, minLanes(loadLanes(quadratic_lo), loadLanes(other.quadratic_lo)));
+  storeLanes(quadratic_hi, maxLanes(loadLanes(quadratic_hi), loadLanes(other.quadratic_hi)));
+}
+
+SBD_CLOTH_ALWAYS_INLINE inline bool SelfCollision::MotionBox::apart(const MotionBox& other) const {
+  const Lanes zero = {};
+  const Lanes closing_from_above = minLanes(loadLanes(linear_lo) - loadLanes(other.linear_hi), zero) +
+                                   minLanes(loadLanes(quadratic_lo) - loadLanes(other.quadratic_hi), zero);
+  const Lanes closing_from_below = minLanes(loadLanes(other.linear_lo) - loadLanes(linear_hi), zero) +
+                                   minLanes(loadLanes(other.quadratic_lo) - loadLanes(quadratic_hi), zero);
+  return anyPositive((loadLanes(lo) - loadLanes(other.hi)) + closing_from_above) ||
+         anyPositive((loadLanes(other.lo) - loadLanes(hi)) + closing_from_below);
 }
 
 // --- the stage ----------------------------------------------------------------------------------------------
@@ -768,7 +851,7 @@ void SelfCollision::refit() {
     const Vec3 margin = Vec3::Constant(slack_[v] + 0.5 * thickness_);
     const Vec3 linear = (velocity_[v] + from * acceleration_[v]) * horizon;
     const Vec3 quadratic = (0.5 * horizon * horizon) * acceleration_[v];
-    vertex_motion_[v] = {start - margin, start + margin, linear, linear, quadratic, quadratic};
+    vertex_motion_[v] = MotionBox::of(start - margin, start + margin, linear, quadratic);
   }
   for (int index = static_cast<int>(nodes_.size()) - 1; index >= 0; --index) {
     Node& node = nodes_[index];

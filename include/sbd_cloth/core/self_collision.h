@@ -86,34 +86,24 @@ class SelfCollision {
   /// Where a vertex, or a set of them, can be within the current horizon: the box of positions at the query
   /// time (inflated by the slack and half the thickness) and the boxes of each path's two displacement terms
   /// to the horizon's end, u T and a T^2 / 2. Two such sets stay apart when their position boxes are apart by
-  /// more than the most their displacements can close the gap: the test is on relative motion, so a cloth that
-  /// falls or swings as a whole overlaps only where it is near itself, however fast it moves.
-  struct MotionBox {
-    Vec3 lo, hi, linear_lo, linear_hi, quadratic_lo, quadratic_hi;
-    static MotionBox empty() {
-      const Vec3 inf = Vec3::Constant(std::numeric_limits<double>::infinity());
-      return {inf, -inf, inf, -inf, inf, -inf};
-    }
-    void add(const MotionBox& other) {
-      lo = lo.cwiseMin(other.lo);
-      hi = hi.cwiseMax(other.hi);
-      linear_lo = linear_lo.cwiseMin(other.linear_lo);
-      linear_hi = linear_hi.cwiseMax(other.linear_hi);
-      quadratic_lo = quadratic_lo.cwiseMin(other.quadratic_lo);
-      quadratic_hi = quadratic_hi.cwiseMax(other.quadratic_hi);
-    }
+  /// more than the most their displacements can close the gap: the test is on relative motion, so a cloth
+  /// that falls or swings as a whole overlaps only where it is near itself, however fast it moves.
+  ///
+  /// Each bound is four doubles: x, y, z and a fourth lane that stays 0 in every box and so never separates
+  /// two of them, so that add() and apart() are four-wide vector operations (self_collision.cpp). apart() was
+  /// a quarter of the self-collision's time as Eigen 3-vectors, which are not vectorised.
+  struct alignas(32) MotionBox {
+    double lo[4], hi[4], linear_lo[4], linear_hi[4], quadratic_lo[4], quadratic_hi[4];
+    /// The box of nothing: apart from every box.
+    static MotionBox empty();
+    /// Positions in [lo, hi] moving by linear s + quadratic s^2, s in [0, 1].
+    static MotionBox of(const Vec3& lo, const Vec3& hi, const Vec3& linear, const Vec3& quadratic);
+    void add(const MotionBox& other);
     /// Along each axis the gap between a point p of one set and q of the other changes over the horizon by
     /// (u_p - u_q) T s + (a_p - a_q) T^2 s^2 / 2 with s = tau / T in [0, 1]: it closes by at most the negative
     /// parts of the two terms' differences, each bounded by the boxes (a Minkowski difference of the relative
     /// motion, not of each set's own sweep, which is what lets a falling cloth cull as well as a resting one).
-    bool apart(const MotionBox& other) const {
-      const Eigen::Array3d closing_from_above =
-          (linear_lo - other.linear_hi).array().min(0.0) + (quadratic_lo - other.quadratic_hi).array().min(0.0);
-      const Eigen::Array3d closing_from_below =
-          (other.linear_lo - linear_hi).array().min(0.0) + (other.quadratic_lo - quadratic_hi).array().min(0.0);
-      return ((lo - other.hi).array() + closing_from_above > 0.0).any() ||
-             ((other.lo - hi).array() + closing_from_below > 0.0).any();
-    }
+    bool apart(const MotionBox& other) const;
   };
   /// A node of the bounding-volume hierarchy over the triangles, built once on the rest shape (median splits
   /// of the rest centroids) and refitted at every build: its box over the predicted paths and its cone of
