@@ -13,8 +13,9 @@ mesh:
   plane: xz
 # Without self-collision (the node's default is on): the soak checks commands, tf, memory and the rate at a 5 %
 # tolerance, and its random grasps on jumping frames crush and tear the cloth into a wad that stays tangled.
-# With self-collision on, the node ran at 6.3-8.6 Hz of 30 (2026-12-16, load 2-3): the wad keeps the stage's cap
-# of 100 candidate pairs per vertex, solved every substep (docs/results.md, "self_collision").
+# With self-collision on, the node ran at 6.3-8.6 Hz of 30 (2026-12-16, load 2-3) and 5.7 Hz (2026-12-17, after
+# the stretch limit's sweep, load 1): the wad keeps up to the stage's cap of 100 candidate pairs per vertex
+# (docs/results.md, "self_collision").
 self_collision: {enabled: false}
 obstacles:
   - {type: plane, point: [0.0, 0.0, 0.0], normal: [0.0, 0.0, 1.0], friction: 0.5}
