@@ -118,9 +118,10 @@ void SpringStage::heldChanged(VertexIndex v, bool held) {
   batches_valid_ = false;
 }
 
+// The batches hold no compliance (spring_batch.h), so a new one needs no new colouring: at 250 x 250 that was
+// half a second of CPU at the substep after every live change of ~bending/spring_compliance.
 void SpringStage::optionsChanged(const SolverOptions& options) {
   network_->setCompliance(options.bending.spring_compliance);
-  batches_valid_ = false;
 }
 
 void SpringStage::buildBatches(const SolverState& state) {

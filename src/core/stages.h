@@ -27,7 +27,7 @@ struct SpringBatchLambda;
 /// coloured (no two springs of a colour share a vertex) and solved colour by colour in SIMD batches of four,
 /// the batches of a colour in parallel; the springs with a held end follow, one at a time in the network's
 /// order, because they all add to the held vertices' impulses. The colouring is rebuilt at the next substep
-/// after an attachment or the compliance changes.
+/// after an attachment changes.
 class SpringStage : public ConstraintStage {
  public:
   SpringStage(std::unique_ptr<SpringNetwork> network, const char* name);

@@ -246,6 +246,36 @@ TEST(ClothSolver, ASoftClothIsHeldAtTheStretchLimitAndItsPinsCarryItsWeight) {
   EXPECT_GT(worstStretch(solver, mesh, topology), 1.25);
 }
 
+// ~bending/spring_compliance is live for the batched springs too: a batch computes each compliance from the
+// network's scale at every projection (spring_batch.h) instead of storing it, and the batches are not rebuilt
+// when it changes. A membrane a thousand times softer than the default, with the stretch limit off, hangs
+// more than twice its length on lod springs 10^5 times softer than the default; stiffening them live pulls
+// it back to within 5 %.
+TEST(ClothSolver, ALiveSpringComplianceActsOnTheBatchedSprings) {
+  const int n = 10;
+  SolverOptions options;
+  options.stretch_compliance = 4.0;  // 1 N/m
+  options.shear_compliance = 40.0;
+  options.stretch_limit = 0.0;
+  options.self_collision.enabled = false;
+  options.bending.spring_compliance = 10.0;
+  const ClothMesh mesh = hangingGrid(n);
+  ClothSolver solver(mesh, options);
+  hangFromTopCornersAndSettle(solver, n);
+  const MeshTopology topology(mesh);
+  EXPECT_GT(worstStretch(solver, mesh, topology), 2.0);
+  // Most springs have two free ends (the others are the pins' tight springs), so they are solved in batches.
+  std::size_t free_springs = 0;
+  for (const DistanceSpring& s : solver.springNetwork()->springs())
+    free_springs += !solver.isPinned(s.a) && !solver.isPinned(s.b);
+  EXPECT_GT(free_springs, solver.springNetwork()->springs().size() / 2);
+  SolverOptions stiff = solver.options();
+  stiff.bending.spring_compliance = 1e-6;
+  solver.setOptions(stiff);
+  run(solver, 8.0);
+  EXPECT_LT(worstStretch(solver, mesh, topology), 1.05);
+}
+
 // Two grasps that pull a cloth's top corners 1.5 m apart ask for more than the limit allows between them: the
 // sweep from each hold would make its half rigid and leave the whole extension to the seam where the halves
 // meet (35 edges at up to 9.9 times their rest length). The limit falls back to the mass-weighted pass there,
