@@ -2,7 +2,7 @@
 #  - the ROS-free core and its gtests built with AddressSanitizer and UndefinedBehaviorSanitizer, failing on the
 #    first report (-fno-sanitize-recover=all);
 #  - the core built with SBD_CLOTH_SIMD=0 (the portable kernels, no vector types or target clones) and the
-#    solver and kernel gtests against it;
+#    solver, kernel and self-collision gtests against it;
 #  - libFuzzer targets (clang only) for the OBJ loader, the inline mesh parameters and the command checks, each
 #    replaying its committed corpus and then fuzzing for SBD_CLOTH_FUZZ_SECONDS.
 cmake_minimum_required(VERSION 3.10)
@@ -93,7 +93,8 @@ target_include_directories(core_scalar PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_D
 target_link_libraries(core_scalar PRIVATE tinyobjloader::tinyobjloader assimp::assimp TBB::tbb)
 target_compile_definitions(core_scalar PUBLIC SBD_CLOTH_SIMD=0)
 target_compile_options(core_scalar PRIVATE -O2 -Wall -Wextra -Wpedantic)
-foreach(core_test test_strain_triangle test_bending test_solver)
+# test_self_collision: its motion boxes are four-wide vector bounds with a portable fallback too.
+foreach(core_test test_strain_triangle test_bending test_solver test_self_collision)
   add_executable(${core_test}_scalar ${REPO}/test/core/${core_test}.cpp)
   target_include_directories(${core_test}_scalar PRIVATE ${REPO}/src/core)
   target_compile_options(${core_test}_scalar PRIVATE -O2)
