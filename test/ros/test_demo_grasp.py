@@ -5,9 +5,9 @@ corner, carries it and lets it fall back onto the table. Follows the gripper's ~
   * while the gripper carries it, the grasped corner is more than half the lift above the table, at the gripper's
     frame, and the cloth's weight hangs on the grasp;
   * after the RELEASE and the gripper's settling time, no grasp is left and the whole cloth lies on the table
-    again: every vertex over the table top (inside its 1 m x 1 m), none below it, none more than 15 cm above it
-    (the cloth falls in a crumpled pile, about 9 cm high here), most of it (the median vertex) within 3 cm, and
-    the cloth at rest.
+    again: every vertex over the table top (inside its 1 m x 1 m), none below it, none more than 25 cm above it
+    (the cloth falls in a heap of layers a self-collision thickness apart, up to 19 cm high measured), most of
+    it (the median vertex) within 10 cm (3.5 and 6.2 cm measured), and the cloth at rest.
 Every ~state is checked finite.
 """
 import math
@@ -67,8 +67,10 @@ class DemoGraspTest(unittest.TestCase):
         self.assertGreater(heights[0], -0.005, '%s: a vertex is %.3f m below the table top' % (when, -heights[0]))
         self.assertLess(heights[-1], pile_height, '%s: a vertex is %.3f m above the table top' % (when, heights[-1]))
         median = heights[len(heights) // 2]
-        # A few layers a self-collision thickness (16 mm here) apart: 0.035 m measured after the release.
-        self.assertLess(median, 0.06, '%s: the median vertex is %.3f m above the table top' % (when, median))
+        # A few layers a self-collision thickness (16 mm here) apart: 0.035 m and 0.062 m measured after the
+        # release (the heap's shape depends on when the node's ticks sample the gripper's tf); at most about six
+        # layers. A cloth still hanging from the gripper at the 0.6 m lift has its median near 0.3 m.
+        self.assertLess(median, 0.1, '%s: the median vertex is %.3f m above the table top' % (when, median))
         outside = [p for p in state.positions if abs(p.x) > 0.5 or abs(p.y) > 0.5]
         self.assertEqual(outside, [], '%s: %d vertices are beside the table' % (when, len(outside)))
 
