@@ -93,7 +93,15 @@ namespace {
 /// to cross 1 cm in one substep to tunnel through, 6 m/s at 600 substeps per second.
 constexpr double kMeshSearchDepth = 0.01;
 
-double shapeDistance(const Obstacle& obstacle, const Vec3& p, Vec3* normal, double search_radius) {
+/// The signed distance of p to the shape (without its padding) and the outward normal there. A point inside
+/// a box or a cylinder leaves through its nearest face, or, given `came_from` (where the point was relative
+/// to the shape's current pose: its position at the previous substep moved with the shape), through the face
+/// on the side it came from. The nearest face is the wrong one for a vertex the shape has driven into it: a
+/// box resting on a table pushes a lying cloth, whose edge vertex is 5 mm above the box's bottom face and
+/// deeper than that behind its front face after a substep of the cloth resisting; leaving through the bottom
+/// face put it under the box, squeezed against the table, instead of ahead of it.
+double shapeDistance(const Obstacle& obstacle, const Vec3& p, Vec3* normal, double search_radius,
+                     const Vec3* came_from = nullptr) {
   const Vec3 center = obstacle.pose.translation();
   switch (obstacle.shape) {
     case Obstacle::Shape::kMesh: {
@@ -137,9 +145,22 @@ double shapeDistance(const Obstacle& obstacle, const Vec3& p, Vec3* normal, doub
         *normal = rotation * ((dr * radial_dir + dz * axial_dir) / distance);
         return distance;
       }
-      const bool through_side = dr > dz;  // outside: the positive one; inside: the nearer (larger) one
-      *normal = rotation * (through_side ? radial_dir : axial_dir);
-      return through_side ? dr : dz;
+      if ((dr > 0.0 || dz > 0.0) || came_from == nullptr) {
+        const bool through_side = dr > dz;  // outside: the positive one; inside: the nearer (larger) one
+        *normal = rotation * (through_side ? radial_dir : axial_dir);
+        return through_side ? dr : dz;
+      }
+      // Inside: through the side or the cap the point came from.
+      const Vec3 came = rotation.transpose() * (*came_from - center);
+      const bool came_through_side =
+          std::hypot(came.x(), came.y()) - obstacle.radius > std::abs(came.z()) - obstacle.half_length;
+      if (came_through_side) {
+        *normal = rotation * radial_dir;
+        return dr;
+      }
+      const double cap_side = came.z() >= 0.0 ? 1.0 : -1.0;
+      *normal = rotation * Vec3(0.0, 0.0, cap_side);
+      return cap_side * local.z() - obstacle.half_length;
     }
     case Obstacle::Shape::kBox: {
       const Mat3& rotation = obstacle.pose.linear();
@@ -151,13 +172,42 @@ double shapeDistance(const Obstacle& obstacle, const Vec3& p, Vec3* normal, doub
         *normal = rotation * local_normal;
         return outside.norm();
       }
-      // Inside: leave through the nearest face.
+      // Inside: leave through the nearest face, or through the face on the side the point came from (the
+      // face it is farthest outside of, or nearest to when it was inside already).
       int axis = 0;
-      q.maxCoeff(&axis);
+      double side = 0.0;
+      if (came_from == nullptr) {
+        q.maxCoeff(&axis);
+        side = local[axis] >= 0.0 ? 1.0 : -1.0;
+      } else {
+        const Vec3 came = rotation.transpose() * (*came_from - center);
+        const Vec3 came_q = came.cwiseAbs() - obstacle.half_extents;
+        const Vec3 back = came - local;  // the point's motion relative to the box, reversed
+        if (came_q.maxCoeff() > 0.0 || back.squaredNorm() < 1e-24) {
+          came_q.maxCoeff(&axis);  // it was outside: the face it is most outside of is the face it crossed
+          side = came[axis] >= 0.0 ? 1.0 : -1.0;
+        } else {
+          // It was inside already (the contacts of the previous substep were averaged with a table's, or the
+          // cloth pushed it back in): the face a ray from it backwards along its relative motion leaves by,
+          // which stays the face it entered through while its depth behind that face grows past its distance
+          // to another face.
+          double first_exit = 1e300;
+          for (int a = 0; a < 3; ++a) {
+            if (back[a] == 0.0) continue;
+            const double s = back[a] > 0.0 ? 1.0 : -1.0;
+            const double t = (s * obstacle.half_extents[a] - came[a]) / back[a];
+            if (t < first_exit) {
+              first_exit = t;
+              axis = a;
+              side = s;
+            }
+          }
+        }
+      }
       Vec3 local_normal = Vec3::Zero();
-      local_normal[axis] = local[axis] >= 0.0 ? 1.0 : -1.0;
+      local_normal[axis] = side;
       *normal = rotation * local_normal;
-      return q[axis];
+      return side * local[axis] - obstacle.half_extents[axis];
     }
   }
   *normal = Vec3::UnitZ();
@@ -168,6 +218,11 @@ double shapeDistance(const Obstacle& obstacle, const Vec3& p, Vec3* normal, doub
 
 double signedDistance(const Obstacle& obstacle, const Vec3& p, Vec3* normal, double search_radius) {
   return shapeDistance(obstacle, p, normal, search_radius + obstacle.padding) - obstacle.padding;
+}
+
+double contactDistance(const Obstacle& obstacle, const Vec3& p, const Vec3& came_from, Vec3* normal,
+                       double search_radius) {
+  return shapeDistance(obstacle, p, normal, search_radius + obstacle.padding, &came_from) - obstacle.padding;
 }
 
 namespace {
@@ -184,17 +239,31 @@ struct Touch {
 /// more than eight surfaces at once is beyond what the contact model is for).
 constexpr int kMaxTouches = 8;
 
-/// Resolves a vertex's contacts at once (Jacobi over its obstacles), so that a vertex squeezed between two
-/// fingers closer than twice the thickness settles in the middle instead of being thrown from one to the
-/// other: the normal correction is the average of the obstacles' corrections (constraint averaging, Macklin et
-/// al. 2014, section 4.2). Friction (positional Coulomb, ibid. section 6.1) acts on the displacement relative
+/// Resolves a vertex's contacts at once: one Jacobi step on the contacts' normal constraints n_k . dx = p_k
+/// (penetration p_k), each multiplier divided by its row's absolute sum in N N^T, sum_j |n_j . n_k| (a
+/// diagonal at least the absolute row sum keeps the Jacobi step from overshooting: Gershgorin). So
+/// - a vertex squeezed between two fingers closer than twice the thickness (opposite normals) settles in the
+///   middle instead of being thrown from one to the other: each correction is halved, the constraint
+///   averaging of Macklin et al. 2014, section 4.2;
+/// - contacts at right angles (a table and the front face of a box pushing the cloth along it) each act in
+///   full. Averaging them as well halved the box's push: the vertex fell behind the advancing face and, once
+///   deeper than its 5 mm above the table, left the box through its bottom face, under the box;
+/// - in between, the correction is between the two: two cooperating contacts (the top edges of two fingers
+///   closed to less than the thickness, under the cloth above them) push together by their bisector, less
+///   than their sum. Such a gap can hold a light frictionless cloth on the edges (0.12 kg/m^2 hanging 0.2 m
+///   below them: held at a 4 mm gap, slid out at 5 mm; averaging every pair let it out at 4 mm, held it at 2
+///   mm).
+/// Friction (positional Coulomb, ibid. section 6.1) acts on the displacement relative
 /// to the surfaces (their motions weighted by mu * penetration), tangential to every contact normal, with the
-/// static cone of all contacts together (sum of mu_i * penetration_i: both fingers of a pinch hold). Writes the
-/// normal and friction corrections each obstacle applied into `applied` (they sum to the total correction).
+/// static cone of all contacts together (sum of mu_i * penetration_i: both fingers of a pinch hold). Writes
+/// the normal and friction corrections each obstacle applied into `applied` (they sum to the total
+/// correction).
 void resolveTouches(const Touch* touches, int count, const Vec3& previous, Vec3* position, Vec3* applied) {
   Vec3 correction = Vec3::Zero();
   for (int k = 0; k < count; ++k) {
-    applied[k] = touches[k].penetration * touches[k].normal / count;
+    double coupling = 0.0;  // sum over the vertex's contacts j of |n_j . n_k|, 1 for k itself
+    for (int j = 0; j < count; ++j) coupling += std::abs(touches[j].normal.dot(touches[k].normal));
+    applied[k] = touches[k].penetration * touches[k].normal / coupling;
     correction += applied[k];
   }
   *position += correction;
@@ -234,7 +303,8 @@ void resolveTouches(const Touch* touches, int count, const Vec3& previous, Vec3*
 bool resolveContact(const Obstacle& obstacle, double thickness, const Vec3& previous, Vec3* position,
                     const Vec3& surface_motion) {
   Touch touch;
-  const double distance = signedDistance(obstacle, *position, &touch.normal, thickness + kMeshSearchDepth);
+  const double distance = contactDistance(obstacle, *position, previous + surface_motion, &touch.normal,
+                                          thickness + kMeshSearchDepth);
   touch.penetration = thickness - distance;
   if (touch.penetration <= 0.0) return false;
   touch.surface_motion = surface_motion;
@@ -329,10 +399,12 @@ void ObstacleContacts::resolve(double thickness, const std::vector<double>& mass
   // Per obstacle and substep: the surface's rigid motion (a point x on it was at back * x at the previous
   // substep) and its broad-phase sphere.
   backs_.resize(obstacles_.size());
+  forwards_.resize(obstacles_.size());
   for (std::size_t i = 0; i < obstacles_.size(); ++i) {
     Motion& m = motion_[i];
     backs_[i] = m.previous * obstacles_[i].pose.inverse();
     m.moving = !backs_[i].isApprox(Isometry3::Identity(), 1e-15);
+    forwards_[i] = backs_[i].inverse();
     m.bound_world = obstacles_[i].pose * m.bound_center;
   }
   Touch touches[kMaxTouches];
@@ -350,7 +422,11 @@ void ObstacleContacts::resolve(double thickness, const std::vector<double>& mass
         if ((x - m.bound_world).squaredNorm() > reach * reach) continue;
       }
       Touch& touch = touches[count];
-      const double distance = signedDistance(obstacles_[i], x, &touch.normal, thickness + kMeshSearchDepth);
+      // Where the vertex was relative to the obstacle at its current pose: a vertex the obstacle drove into
+      // it leaves through the face it came from (shapeDistance()).
+      const Vec3 came_from = m.moving ? Vec3(forwards_[i] * previous[v]) : previous[v];
+      const double distance =
+          contactDistance(obstacles_[i], x, came_from, &touch.normal, thickness + kMeshSearchDepth);
       touch.penetration = thickness - distance;
       if (touch.penetration <= 0.0) continue;
       // The surface motion at the vertex (the contact point is within `thickness` of it: the difference is of

@@ -77,10 +77,22 @@ TEST(MovingObstacles, ABoxSweptAcrossALyingClothPushesItAndNothingEndsInside) {
   obstacles.push_back(Obstacle::box(translation(from), half, 0.3));
   solver->setObstacles(obstacles);
   const int ticks = 120;  // 2 s: 0.15 m/s
+  int under = 0;          // vertex-steps under the box: in its footprint below its top face
   for (int s = 1; s <= ticks; ++s) {
     solver->setObstacleTarget(1, translation(from + Vec3(0.3 * s / ticks, 0, 0)));
     solver->step(kStep);
+    const Vec3 center = solver->obstacles()[1].pose.translation();
+    for (const Vec3& p : solver->positions()) {
+      if (std::abs(p.x() - center.x()) < half.x() && std::abs(p.y() - center.y()) < half.y() &&
+          p.z() < center.z() + half.z()) {
+        ++under;
+      }
+    }
   }
+  // The box rests on the table, so the cloth can only be pushed ahead of it: no vertex slips under its front
+  // face (one did before the contact left a box through the face the vertex came from: it sat on the bottom
+  // face, squeezed between the table and the box, at a distance of +-1e-6 m from being inside).
+  EXPECT_EQ(under, 0);
   const Obstacle& box = solver->obstacles()[1];
   int pushed = 0;
   for (std::size_t v = 0; v < before.size(); ++v) {
@@ -142,7 +154,10 @@ PinchResult pinch(double friction) {
   // Finger plates: 0.24 m wide along x, 4 cm tall, 5 mm thick along y, starting 2 cm either side of the cloth.
   const Vec3 half(0.12, 0.0025, 0.02);
   const double z = 0.97;  // the plates span z 0.95 .. 0.99: rows 1 and 2 between them, row 0 above
-  const double gap = 0.004;  // final gap between the plates' inner faces: thinner than 2 x thickness (1 cm)
+  // The final gap between the plates' inner faces: thinner than 2 x thickness (1 cm), so the cloth between
+  // them is squeezed, and wider than the thickness (5 mm): a frictionless cloth above a narrower gap rests on
+  // the plates' two top edges, whose contacts push it up together (ObstacleContacts::resolve()).
+  const double gap = 0.006;
   auto fingerPose = [&](int side, double opening, double lift) {
     return translation(Vec3(0.0, side * (0.5 * opening + half.y()), z + lift));
   };

@@ -35,6 +35,35 @@ TEST(Obstacles, SignedDistancesAndNormals) {
   EXPECT_TRUE(normal.isApprox(Vec3::UnitX()));
 }
 
+TEST(Obstacles, APointInsideABoxLeavesThroughTheFaceItCameThrough) {
+  // A 4 cm cube at the origin; p is 8 mm behind its -x face and 3 mm above its bottom face.
+  const Obstacle box = Obstacle::box(Isometry3::Identity(), Vec3::Constant(0.02));
+  const Vec3 p(-0.012, 0.0, -0.017);
+  Vec3 normal;
+  EXPECT_NEAR(signedDistance(box, p, &normal), -0.003, 1e-12);  // the nearest face: the bottom
+  EXPECT_TRUE(normal.isApprox(-Vec3::UnitZ()));
+  // It came from in front of the -x face: it leaves through that face, 8 mm away.
+  EXPECT_NEAR(contactDistance(box, p, Vec3(-0.025, 0.0, -0.017), &normal), -0.008, 1e-12);
+  EXPECT_TRUE(normal.isApprox(-Vec3::UnitX()));
+  // It was inside already, 4 mm behind the -x face (nearer the bottom, 3 mm): the face a ray back along its
+  // motion (-x) leaves by, still the -x face.
+  EXPECT_NEAR(contactDistance(box, p, Vec3(-0.016, 0.0, -0.017), &normal), -0.008, 1e-12);
+  EXPECT_TRUE(normal.isApprox(-Vec3::UnitX()));
+  // Outside, the distance does not depend on where the point came from.
+  EXPECT_NEAR(contactDistance(box, Vec3(-0.022, 0, 0), Vec3(0.5, 0, 0), &normal), 0.002, 1e-12);
+  EXPECT_TRUE(normal.isApprox(-Vec3::UnitX()));
+
+  // A cylinder along z, radius 0.05, half length 0.02: p is 4 mm below its top cap and 10 mm inside its side.
+  const Obstacle cylinder = Obstacle::cylinder(Isometry3::Identity(), 0.02, 0.05);
+  const Vec3 q(0.04, 0.0, 0.016);
+  EXPECT_NEAR(signedDistance(cylinder, q, &normal), -0.004, 1e-12);
+  EXPECT_TRUE(normal.isApprox(Vec3::UnitZ()));
+  EXPECT_NEAR(contactDistance(cylinder, q, Vec3(0.06, 0.0, 0.016), &normal), -0.01, 1e-12);  // from the side
+  EXPECT_TRUE(normal.isApprox(Vec3::UnitX()));
+  EXPECT_NEAR(contactDistance(cylinder, q, Vec3(0.04, 0.0, -0.03), &normal), -0.036, 1e-12);  // from below
+  EXPECT_TRUE(normal.isApprox(-Vec3::UnitZ()));
+}
+
 TEST(Obstacles, ValidateRejectsBadShapes) {
   EXPECT_EQ(Obstacle::sphere(Vec3::Zero(), 0.0).validate(), "sphere radius must be > 0");
   EXPECT_EQ(Obstacle::box(Isometry3::Identity(), Vec3(1, 0, 1)).validate(),

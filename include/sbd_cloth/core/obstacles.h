@@ -51,13 +51,22 @@ struct Obstacle {
 double signedDistance(const Obstacle& obstacle, const Vec3& p, Vec3* normal,
                       double search_radius = 1e300);
 
+/// signedDistance() for contact: a point inside a box or a cylinder leaves through the face on the side of
+/// `came_from` (where it was relative to the obstacle's current pose: its previous position moved with the
+/// obstacle) instead of the nearest face, so that a vertex a moving obstacle drove deep into it is pushed
+/// ahead, not through another face (under a box that rests on a table, through a thin finger). Every other
+/// case is signedDistance()'s.
+double contactDistance(const Obstacle& obstacle, const Vec3& p, const Vec3& came_from, Vec3* normal,
+                       double search_radius = 1e300);
+
 /// One obstacle alone (ObstacleContacts::resolve() treats all of a vertex's contacts together):
 /// pushes a particle that came closer than `thickness` to the surface back out along the normal and applies
 /// positional Coulomb friction (Macklin et al., "Unified Particle Physics for Real-Time Applications", 2014,
 /// section 6.1) relative to the surface: `surface_motion` is how far the surface point the particle touches
 /// moved during this substep (zero for a still obstacle). The tangential part of the relative displacement
 /// (position - previous) - surface_motion is removed entirely when it is within the static cone
-/// (|dx_t| < mu * penetration), else shortened by mu * penetration. Returns true on contact.
+/// (|dx_t| < mu * penetration), else shortened by mu * penetration. A particle inside a box or a cylinder
+/// leaves on the side of previous + surface_motion (contactDistance()). Returns true on contact.
 bool resolveContact(const Obstacle& obstacle, double thickness, const Vec3& previous, Vec3* position,
                     const Vec3& surface_motion = Vec3::Zero());
 
@@ -118,7 +127,8 @@ class ObstacleContacts {
   };
   std::vector<Obstacle> obstacles_;
   std::vector<Motion> motion_;
-  std::vector<Isometry3> backs_;  // per obstacle: current -> previous substep pose (scratch)
+  std::vector<Isometry3> backs_;     // per obstacle: current -> previous substep pose (scratch)
+  std::vector<Isometry3> forwards_;  // their inverses: previous -> current (scratch)
 };
 
 /// Pose a fraction of the way from `from` to `to`: linear in translation, slerp in rotation.
