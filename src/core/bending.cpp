@@ -118,8 +118,7 @@ double springComplianceScale(double compliance, std::size_t spring_count, double
 
 SpringNetwork::SpringNetwork(const MeshTopology& topology, const std::vector<Vec3>& rest_positions,
                              BendingModel model, const BendingLevels& levels)
-    : topology_(&topology),
-      rest_positions_(rest_positions),
+    : rest_positions_(rest_positions),
       model_(model),
       levels_(levels),
       held_(topology.vertexCount(), 0),

@@ -119,7 +119,6 @@ class SpringNetwork {
   const std::vector<VertexIndex>& tightTargets(VertexIndex v);
   DistanceSpring makeSpring(VertexIndex a, VertexIndex b, bool tension_only) const;
 
-  const MeshTopology* topology_;
   std::vector<Vec3> rest_positions_;
   BendingModel model_;
   BendingLevels levels_;

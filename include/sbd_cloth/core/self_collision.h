@@ -9,7 +9,6 @@
 #include <sbd_cloth/core/types.h>
 
 #include <cstdint>
-#include <limits>
 #include <vector>
 
 namespace sbd_cloth {
