@@ -124,9 +124,13 @@ SpringNetwork::SpringNetwork(const MeshTopology& topology, const std::vector<Vec
       held_(topology.vertexCount(), 0),
       search_(topology) {}
 
-DistanceSpring SpringNetwork::makeSpring(VertexIndex a, VertexIndex b, bool tension_only) const {
-  const double length = (rest_positions_[a] - rest_positions_[b]).norm();
-  return {a, b, length, tension_only};
+double SpringNetwork::restLength(VertexIndex a, VertexIndex b) const {
+  return (rest_positions_[a] - rest_positions_[b]).norm();
+}
+
+DistanceSpring SpringNetwork::spring(std::size_t i) const {
+  const SpringEnds& s = springs_[i];
+  return {s.a, s.b, restLength(s.a, s.b), s.tension_only};
 }
 
 SpringNetwork SpringNetwork::crossover(const ClothMesh& mesh, const MeshTopology& topology, double compliance,
@@ -140,8 +144,7 @@ SpringNetwork SpringNetwork::crossover(const ClothMesh& mesh, const MeshTopology
   pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   network.scale_per_compliance_ = springComplianceScale(1.0, pairs.size(), rest_area);
   network.compliance_scale_ = compliance * network.scale_per_compliance_;
-  for (VertexPair pair : pairs)
-    network.springs_.push_back(network.makeSpring(pairFirst(pair), pairSecond(pair), !compression));
+  for (VertexPair pair : pairs) network.springs_.push_back({pairFirst(pair), pairSecond(pair), !compression});
   network.static_count_ = network.springs_.size();
   return network;
 }
@@ -176,8 +179,7 @@ SpringNetwork SpringNetwork::rings(const MeshTopology& topology, const std::vect
   // doubled at the first pin, which at 250 x 250 (1.45 million springs) first-touched a 46 MB copy, the
   // largest allocation of the start-up.
   network.springs_.reserve(pairs.size() + std::max<std::size_t>(1024, pairs.size() / 32));
-  for (VertexPair pair : pairs)
-    network.springs_.push_back(network.makeSpring(pairFirst(pair), pairSecond(pair), !compression));
+  for (VertexPair pair : pairs) network.springs_.push_back({pairFirst(pair), pairSecond(pair), !compression});
   network.static_count_ = network.springs_.size();
   return network;
 }
@@ -197,7 +199,7 @@ void SpringNetwork::setHeld(VertexIndex v, bool held) {
     const VertexPair pair = makeVertexPair(v, u);
     if (held) {
       auto [entry, inserted] = tight_.try_emplace(pair, TightEntry{springs_.size(), 0});
-      if (inserted) springs_.push_back(makeSpring(std::min(u, v), std::max(u, v), true));
+      if (inserted) springs_.push_back({std::min(u, v), std::max(u, v), true});
       ++entry->second.references;
       continue;
     }
@@ -205,7 +207,7 @@ void SpringNetwork::setHeld(VertexIndex v, bool held) {
     if (entry == tight_.end() || --entry->second.references > 0) continue;
     // Swap-remove: the last tight spring takes the freed slot.
     const std::size_t index = entry->second.index;
-    const DistanceSpring& last = springs_.back();
+    const SpringEnds& last = springs_.back();
     if (index != springs_.size() - 1) {
       tight_.at(makeVertexPair(last.a, last.b)).index = index;
       springs_[index] = last;
@@ -222,7 +224,7 @@ void SpringNetwork::setCompliance(double compliance) {
 std::vector<VertexPair> SpringNetwork::sortedPairs() const {
   std::vector<VertexPair> pairs;
   pairs.reserve(springs_.size());
-  for (const DistanceSpring& s : springs_) pairs.push_back(makeVertexPair(s.a, s.b));
+  for (const SpringEnds& s : springs_) pairs.push_back(makeVertexPair(s.a, s.b));
   std::sort(pairs.begin(), pairs.end());
   return pairs;
 }

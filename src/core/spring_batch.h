@@ -47,11 +47,11 @@ inline const TensionOnlyLanes kTensionOnlyLanes = [] {
 }();
 
 /// The batch of springs[0, count) (count 1 to 4) of one network.
-inline SpringBatch makeSpringBatch(const DistanceSpring* const springs[], int count) {
+inline SpringBatch makeSpringBatch(const DistanceSpring springs[], int count) {
   SpringBatch batch;
   batch.count = static_cast<std::uint8_t>(count);
   for (int lane = 0; lane < kernel::kLanes; ++lane) {
-    const DistanceSpring& s = *springs[lane < count ? lane : 0];
+    const DistanceSpring& s = springs[lane < count ? lane : 0];
     batch.rest_length[lane] = s.rest_length;
     batch.a[lane] = s.a;
     batch.b[lane] = s.b;

@@ -125,18 +125,18 @@ void SpringStage::optionsChanged(const SolverOptions& options) {
 }
 
 void SpringStage::buildBatches(const SolverState& state) {
-  const std::vector<DistanceSpring>& springs = network_->springs();
+  const std::vector<SpringEnds>& springs = network_->springs();
   const double* w = state.inverse_masses.data();
   // 32-bit indices in the transient lists: at 250 x 250 (1.45 million springs) every byte of them is a fresh
   // page to touch at the first substep.
   std::vector<std::uint32_t> free_springs;
   free_springs.reserve(springs.size());
-  held_springs_.clear();
+  std::vector<std::size_t> held_springs;  // indices into the network's springs
   for (std::size_t i = 0; i < springs.size(); ++i) {
     if (w[springs[i].a] > 0.0 && w[springs[i].b] > 0.0) {
       free_springs.push_back(static_cast<std::uint32_t>(i));
     } else {
-      held_springs_.push_back(i);
+      held_springs.push_back(i);
     }
   }
   std::vector<int> colour =
@@ -162,8 +162,8 @@ void SpringStage::buildBatches(const SolverState& state) {
   std::vector<int>().swap(colour);
   // Springs no colour was left for (a vertex in more than 256 free springs) come last and join the
   // one-at-a-time list.
-  held_springs_.insert(held_springs_.end(), order.end() - static_cast<std::ptrdiff_t>(per_colour[256]),
-                       order.end());
+  held_springs.insert(held_springs.end(), order.end() - static_cast<std::ptrdiff_t>(per_colour[256]),
+                      order.end());
   int colours = 256;  // greedy colours are 0 .. colours - 1, none of them empty
   while (colours > 0 && per_colour[colours - 1] == 0) --colours;
   // Exactly as many batches as needed: no growth by doubling (at 250 x 250 that transient was tens of MB of
@@ -177,20 +177,22 @@ void SpringStage::buildBatches(const SolverState& state) {
     batches_.reserve(batch_count);
   }
   colour_begin_.clear();
-  const DistanceSpring* members[kernel::kLanes];
+  DistanceSpring members[kernel::kLanes];
   std::size_t begin = 0;
   for (int c = 0; c < colours; ++c) {
     colour_begin_.push_back(batches_.size());
     const std::size_t end = begin + per_colour[c];
     for (std::size_t k = begin; k < end; k += kernel::kLanes) {
       const auto lanes = static_cast<int>(std::min<std::size_t>(kernel::kLanes, end - k));
-      for (int lane = 0; lane < lanes; ++lane) members[lane] = &springs[order[k + lane]];
+      for (int lane = 0; lane < lanes; ++lane) members[lane] = network_->spring(order[k + lane]);
       batches_.push_back(makeSpringBatch(members, lanes));
     }
     begin = end;
   }
   colour_begin_.push_back(batches_.size());
-  std::sort(held_springs_.begin(), held_springs_.end());
+  std::sort(held_springs.begin(), held_springs.end());
+  held_.clear();
+  for (const std::size_t i : held_springs) held_.push_back(network_->spring(i));
   // The multipliers exist only while substeps iterate (beginSubstep): at one iteration they start at zero in
   // every projection, and 11.6 MB of them at 250 x 250 were first-touched for nothing.
   lambda_.clear();
@@ -202,7 +204,7 @@ void SpringStage::beginSubstep(const SolverState& state, const SubstepContext& c
   if (!batches_valid_) buildBatches(state);
   if (!context.accumulate_lambda) return;
   lambda_.assign(batches_.size(), SpringBatchLambda{});
-  held_lambda_.assign(held_springs_.size(), 0.0);
+  held_lambda_.assign(held_.size(), 0.0);
 }
 
 // Colour by colour in SIMD batches (spring_batch.h), then the springs with a held end one at a time
@@ -224,9 +226,8 @@ void SpringStage::solve(SolverState& state, const SubstepContext& context) {
         });
   }
   LambdaSource lambda{context.accumulate_lambda, held_lambda_.data(), {}};
-  const std::vector<DistanceSpring>& springs = network_->springs();
-  for (std::size_t k = 0; k < held_springs_.size(); ++k) {
-    const DistanceSpring& spring = springs[held_springs_[k]];
+  for (std::size_t k = 0; k < held_.size(); ++k) {
+    const DistanceSpring& spring = held_[k];
     solveDistanceSpring(spring, network_->compliance(spring), step, state.positions.data(),
                         state.previous_positions.data(), w, lambda.at(k, 1), state.held_impulse.data());
   }

@@ -33,7 +33,7 @@ class SpringStage : public ConstraintStage {
   SpringStage(std::unique_ptr<SpringNetwork> network, const char* name);
   ~SpringStage() override;
   const char* name() const override { return name_; }
-  std::size_t constraintCount() const override { return network_->springs().size(); }
+  std::size_t constraintCount() const override { return network_->size(); }
   void beginSubstep(const SolverState& state, const SubstepContext& context) override;
   void solve(SolverState& state, const SubstepContext& context) override;
   void heldChanged(VertexIndex v, bool held) override;
@@ -51,7 +51,7 @@ class SpringStage : public ConstraintStage {
   std::vector<SpringBatch> batches_;       // colour by colour
   std::vector<std::size_t> colour_begin_;  // batches of colour c: [colour_begin_[c], colour_begin_[c + 1])
   std::vector<SpringBatchLambda> lambda_;  // per batch, accumulated over a substep's iterations
-  std::vector<std::size_t> held_springs_;  // indices into network_->springs(), in network order
+  std::vector<DistanceSpring> held_;       // the springs with a held end, in network order
   std::vector<double> held_lambda_;        // per held spring
 };
 

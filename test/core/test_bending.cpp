@@ -54,7 +54,8 @@ TEST(RingSprings, CountsOnASmallGridEqualHandCounts) {
   EXPECT_EQ(countSprings(adaptive3), 72u);
   EXPECT_LT(countSprings(lod3), countSprings(adaptive3));
   // Each pair once, with its rest distance.
-  for (const DistanceSpring& s : adaptive3.springs()) {
+  for (std::size_t i = 0; i < adaptive3.size(); ++i) {
+    const DistanceSpring s = adaptive3.spring(i);
     EXPECT_LT(s.a, s.b);
     EXPECT_DOUBLE_EQ(s.rest_length, (mesh.positions[s.a] - mesh.positions[s.b]).norm());
   }
@@ -132,7 +133,7 @@ TEST(RingSprings, PinningDoesNotRebuildTheNetwork) {
   grid.nx = grid.ny = 100;
   ClothSolver solver(makeGridMesh(grid), SolverOptions());
   const SpringNetwork& network = *solver.springNetwork();
-  const std::vector<DistanceSpring> before(network.springs().begin(), network.springs().end());
+  const std::vector<SpringEnds> before(network.springs().begin(), network.springs().end());
   solver.pin(5050);
   ASSERT_EQ(network.staticCount(), before.size());
   for (std::size_t i = 0; i < before.size(); ++i) {
@@ -246,8 +247,7 @@ TEST(BendingKernels, SpringBatchMatchesTheReferenceKernelLaneByLane) {
                             step, expected.data(), previous.data(), inverse_masses.data(),
                             &expected_lambda[k], held.data());
       }
-      const DistanceSpring* members[4] = {&springs[0], &springs[1], &springs[2], &springs[3]};
-      const SpringBatch batch = makeSpringBatch(members, count);
+      const SpringBatch batch = makeSpringBatch(springs.data(), count);
       std::vector<Vec3> actual = start;
       SpringBatchLambda lambda = {};
       if (beta > 0.0) {

@@ -266,7 +266,7 @@ TEST(ClothSolver, ALiveSpringComplianceActsOnTheBatchedSprings) {
   EXPECT_GT(worstStretch(solver, mesh, topology), 2.0);
   // Most springs have two free ends (the others are the pins' tight springs), so they are solved in batches.
   std::size_t free_springs = 0;
-  for (const DistanceSpring& s : solver.springNetwork()->springs())
+  for (const SpringEnds& s : solver.springNetwork()->springs())
     free_springs += !solver.isPinned(s.a) && !solver.isPinned(s.b);
   EXPECT_GT(free_springs, solver.springNetwork()->springs().size() / 2);
   SolverOptions stiff = solver.options();

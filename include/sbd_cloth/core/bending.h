@@ -21,11 +21,20 @@ namespace sbd_cloth {
 /// An XPBD distance constraint |x_a - x_b| = rest_length; a tension-only spring acts only while
 /// |x_a - x_b| > rest_length (a long-range attachment, Kim et al. 2012). Its compliance is not stored: a
 /// network's springs all have the network's scale times their rest length squared
-/// (SpringNetwork::compliance()), so 24 bytes a spring instead of 32 (1.45 million springs at 250 x 250).
+/// (SpringNetwork::compliance()).
 struct DistanceSpring {
   VertexIndex a;
   VertexIndex b;
   double rest_length;  ///< m
+  bool tension_only;
+};
+
+/// A spring as a SpringNetwork stores it: its ends and kind, 12 bytes. Its rest length is the distance of its
+/// ends in the network's rest shape, computed when asked for (SpringNetwork::spring()): 1.45 million springs
+/// at 250 x 250 held 35 MB as DistanceSprings, 17 MB so.
+struct SpringEnds {
+  VertexIndex a;
+  VertexIndex b;
   bool tension_only;
 };
 
@@ -99,7 +108,10 @@ class SpringNetwork {
 
   /// Static springs first, in a fixed order; tight springs after them (order depends on the history of
   /// setHeld calls, the set does not).
-  const std::vector<DistanceSpring>& springs() const { return springs_; }
+  const std::vector<SpringEnds>& springs() const { return springs_; }
+  std::size_t size() const { return springs_.size(); }
+  /// Spring i with its rest length (the same bits every time: computed here, in one translation unit).
+  DistanceSpring spring(std::size_t i) const;
   std::size_t staticCount() const { return static_count_; }
   std::size_t tightCount() const { return springs_.size() - static_count_; }
   const BendingLevels& levels() const { return levels_; }
@@ -117,14 +129,14 @@ class SpringNetwork {
                 const BendingLevels& levels);
   /// The vertices v's tight springs go to (depend on the topology only).
   const std::vector<VertexIndex>& tightTargets(VertexIndex v);
-  DistanceSpring makeSpring(VertexIndex a, VertexIndex b, bool tension_only) const;
+  double restLength(VertexIndex a, VertexIndex b) const;
 
   std::vector<Vec3> rest_positions_;
   BendingModel model_;
   BendingLevels levels_;
   double scale_per_compliance_ = 0.0;  // N / A of springComplianceScale
   double compliance_scale_ = 0.0;      // alpha = compliance_scale_ * l^2
-  std::vector<DistanceSpring> springs_;
+  std::vector<SpringEnds> springs_;
   std::size_t static_count_ = 0;
   std::vector<char> held_;
   // Tight springs: pair -> (index in springs_, number of held endpoints that want it).
