@@ -67,17 +67,10 @@ TEST(MovingObstacles, WithoutFrictionTheTraySlidesAwayUnderTheCloth) {
   EXPECT_LT(std::abs(centroid(solver->positions()).x() - start.x()), 0.005);
 }
 
-TEST(MovingObstacles, ABoxSweptAcrossALyingClothPushesItAndNothingEndsInside) {
-  auto solver = clothOnTable(0.3);
-  const std::vector<Vec3> before = solver->positions();
-  // A 4 cm x 4 cm x 4 cm box resting on the table, swept 0.3 m along +x through the middle of the cloth.
-  const Vec3 half(0.02, 0.02, 0.02);
-  const Vec3 from(-0.2, 0.0, 0.02);
-  std::vector<Obstacle> obstacles = solver->obstacles();
-  obstacles.push_back(Obstacle::box(translation(from), half, 0.3));
-  solver->setObstacles(obstacles);
-  const int ticks = 120;  // 2 s: 0.15 m/s
-  int under = 0;          // vertex-steps under the box: in its footprint below its top face
+/// Vertex-steps with a vertex under the box (in its footprint, below its top face) while obstacle 1, a box of
+/// half extents `half` resting on the table, is swept from `from` 0.3 m along +x in `ticks` steps.
+int sweepBoxAcross(ClothSolver* solver, const Vec3& from, const Vec3& half, int ticks) {
+  int under = 0;
   for (int s = 1; s <= ticks; ++s) {
     solver->setObstacleTarget(1, translation(from + Vec3(0.3 * s / ticks, 0, 0)));
     solver->step(kStep);
@@ -89,10 +82,22 @@ TEST(MovingObstacles, ABoxSweptAcrossALyingClothPushesItAndNothingEndsInside) {
       }
     }
   }
-  // The box rests on the table, so the cloth can only be pushed ahead of it: no vertex slips under its front
-  // face (one did before the contact left a box through the face the vertex came from: it sat on the bottom
-  // face, squeezed between the table and the box, at a distance of +-1e-6 m from being inside).
-  EXPECT_EQ(under, 0);
+  return under;
+}
+
+TEST(MovingObstacles, ABoxSweptAcrossALyingClothPushesItAndNothingEndsInside) {
+  auto solver = clothOnTable(0.3);
+  const std::vector<Vec3> before = solver->positions();
+  // A 4 cm x 4 cm x 4 cm box resting on the table, swept 0.3 m along +x through the middle of the cloth.
+  const Vec3 half(0.02, 0.02, 0.02);
+  const Vec3 from(-0.2, 0.0, 0.02);
+  std::vector<Obstacle> obstacles = solver->obstacles();
+  obstacles.push_back(Obstacle::box(translation(from), half, 0.3));
+  solver->setObstacles(obstacles);
+  // 2 s: 0.15 m/s. The box rests on the table, so the cloth can only be pushed ahead of it: no vertex slips
+  // under its front face (one did before the contact left a box through the face the vertex came from: it sat
+  // on the bottom face, squeezed between the table and the box, at a distance of +-1e-6 m from being inside).
+  EXPECT_EQ(sweepBoxAcross(solver.get(), from, half, 120), 0);
   const Obstacle& box = solver->obstacles()[1];
   int pushed = 0;
   for (std::size_t v = 0; v < before.size(); ++v) {
@@ -108,6 +113,27 @@ TEST(MovingObstacles, ABoxSweptAcrossALyingClothPushesItAndNothingEndsInside) {
   // The push is felt: the box's force report points against its motion at the end of the sweep... the cloth
   // resists being pushed (force of the cloth on the box along -x).
   EXPECT_LT(solver->obstacleForce(1).x(), 0.0);
+}
+
+TEST(MovingObstacles, ABoxSweptFastAcrossALyingClothPushesItAhead) {
+  // The same box swept 0.3 m in 0.25 s (1.2 m/s, 2 mm a substep): the table's and the box's contacts at right
+  // angles act in full, so the cloth's edge keeps up with the front face instead of falling behind it by more
+  // than its height above the table and leaving through the bottom face.
+  auto solver = clothOnTable(0.3);
+  const Vec3 half(0.02, 0.02, 0.02);
+  const Vec3 from(-0.2, 0.0, 0.02);
+  std::vector<Obstacle> obstacles = solver->obstacles();
+  obstacles.push_back(Obstacle::box(translation(from), half, 0.3));
+  solver->setObstacles(obstacles);
+  EXPECT_EQ(sweepBoxAcross(solver.get(), from, half, 15), 0);
+  for (int s = 0; s < 30; ++s) solver->step(kStep);  // at rest at the end pose
+  const Obstacle& box = solver->obstacles()[1];
+  for (std::size_t v = 0; v < solver->positions().size(); ++v) {
+    Vec3 normal;
+    EXPECT_GE(signedDistance(box, solver->positions()[v], &normal),
+              0.5 * solver->options().collision_thickness)
+        << "vertex " << v;
+  }
 }
 
 TEST(MovingObstacles, TheTableCarriesTheClothWeight) {
