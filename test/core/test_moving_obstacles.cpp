@@ -67,17 +67,29 @@ TEST(MovingObstacles, WithoutFrictionTheTraySlidesAwayUnderTheCloth) {
   EXPECT_LT(std::abs(centroid(solver->positions()).x() - start.x()), 0.005);
 }
 
-/// Vertex-steps with a vertex under the box (in its footprint, below its top face) while obstacle 1, a box of
-/// half extents `half` resting on the table, is swept from `from` 0.3 m along +x in `ticks` steps.
-int sweepBoxAcross(ClothSolver* solver, const Vec3& from, const Vec3& half, int ticks) {
+/// A 4 cm x 4 cm x 4 cm box resting on the table at x = -0.2 m (obstacle 1), beside the lying cloth.
+const Vec3 kPusherHalf(0.02, 0.02, 0.02);
+const Vec3 kPusherStart(-0.2, 0.0, 0.02);
+
+std::unique_ptr<ClothSolver> clothOnTableWithPusher() {
+  auto solver = clothOnTable(0.3);
+  std::vector<Obstacle> obstacles = solver->obstacles();
+  obstacles.push_back(Obstacle::box(translation(kPusherStart), kPusherHalf, 0.3));
+  solver->setObstacles(obstacles);
+  return solver;
+}
+
+/// Sweeps the pusher 0.3 m along +x through the middle of the cloth in `ticks` steps; returns the
+/// vertex-steps with a vertex under it (in its footprint, below its top face).
+int sweepPusher(ClothSolver* solver, int ticks) {
   int under = 0;
   for (int s = 1; s <= ticks; ++s) {
-    solver->setObstacleTarget(1, translation(from + Vec3(0.3 * s / ticks, 0, 0)));
+    solver->setObstacleTarget(1, translation(kPusherStart + Vec3(0.3 * s / ticks, 0, 0)));
     solver->step(kStep);
     const Vec3 center = solver->obstacles()[1].pose.translation();
     for (const Vec3& p : solver->positions()) {
-      if (std::abs(p.x() - center.x()) < half.x() && std::abs(p.y() - center.y()) < half.y() &&
-          p.z() < center.z() + half.z()) {
+      if (std::abs(p.x() - center.x()) < kPusherHalf.x() && std::abs(p.y() - center.y()) < kPusherHalf.y() &&
+          p.z() < center.z() + kPusherHalf.z()) {
         ++under;
       }
     }
@@ -86,18 +98,12 @@ int sweepBoxAcross(ClothSolver* solver, const Vec3& from, const Vec3& half, int 
 }
 
 TEST(MovingObstacles, ABoxSweptAcrossALyingClothPushesItAndNothingEndsInside) {
-  auto solver = clothOnTable(0.3);
+  auto solver = clothOnTableWithPusher();
   const std::vector<Vec3> before = solver->positions();
-  // A 4 cm x 4 cm x 4 cm box resting on the table, swept 0.3 m along +x through the middle of the cloth.
-  const Vec3 half(0.02, 0.02, 0.02);
-  const Vec3 from(-0.2, 0.0, 0.02);
-  std::vector<Obstacle> obstacles = solver->obstacles();
-  obstacles.push_back(Obstacle::box(translation(from), half, 0.3));
-  solver->setObstacles(obstacles);
   // 2 s: 0.15 m/s. The box rests on the table, so the cloth can only be pushed ahead of it: no vertex slips
   // under its front face (one did before the contact left a box through the face the vertex came from: it sat
   // on the bottom face, squeezed between the table and the box, at a distance of +-1e-6 m from being inside).
-  EXPECT_EQ(sweepBoxAcross(solver.get(), from, half, 120), 0);
+  EXPECT_EQ(sweepPusher(solver.get(), 120), 0);
   const Obstacle& box = solver->obstacles()[1];
   int pushed = 0;
   for (std::size_t v = 0; v < before.size(); ++v) {
@@ -119,13 +125,8 @@ TEST(MovingObstacles, ABoxSweptFastAcrossALyingClothPushesItAhead) {
   // The same box swept 0.3 m in 0.25 s (1.2 m/s, 2 mm a substep): the table's and the box's contacts at right
   // angles act in full, so the cloth's edge keeps up with the front face instead of falling behind it by more
   // than its height above the table and leaving through the bottom face.
-  auto solver = clothOnTable(0.3);
-  const Vec3 half(0.02, 0.02, 0.02);
-  const Vec3 from(-0.2, 0.0, 0.02);
-  std::vector<Obstacle> obstacles = solver->obstacles();
-  obstacles.push_back(Obstacle::box(translation(from), half, 0.3));
-  solver->setObstacles(obstacles);
-  EXPECT_EQ(sweepBoxAcross(solver.get(), from, half, 15), 0);
+  auto solver = clothOnTableWithPusher();
+  EXPECT_EQ(sweepPusher(solver.get(), 15), 0);
   for (int s = 0; s < 30; ++s) solver->step(kStep);  // at rest at the end pose
   const Obstacle& box = solver->obstacles()[1];
   for (std::size_t v = 0; v < solver->positions().size(); ++v) {
