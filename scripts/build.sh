@@ -10,6 +10,12 @@ build_tests=0
 "${SBD_CLOTH_REPO}/scripts/install_deps.sh"
 
 mkdir -p "${SBD_CLOTH_WS}/src" "${ROS_HOME}"
+# The workspace builds one checkout. One that linked another (SBD_CLOTH_WS shared by two checkouts, or a
+# checkout moved) is relinked to this one, and said so: the other checkout's next build relinks it back.
+linked=$(readlink "${SBD_CLOTH_WS}/src/sbd_cloth" 2>/dev/null || true)
+if [[ -n "${linked}" && "${linked}" != "${SBD_CLOTH_REPO}" ]]; then
+  echo "sbd_cloth: workspace ${SBD_CLOTH_WS} built ${linked}; it now builds ${SBD_CLOTH_REPO}" >&2
+fi
 ln -sfn "${SBD_CLOTH_REPO}" "${SBD_CLOTH_WS}/src/sbd_cloth"
 
 cd "${SBD_CLOTH_WS}"
