@@ -124,13 +124,9 @@ SpringNetwork::SpringNetwork(const MeshTopology& topology, const std::vector<Vec
       held_(topology.vertexCount(), 0),
       search_(topology) {}
 
-double SpringNetwork::restLength(VertexIndex a, VertexIndex b) const {
-  return (rest_positions_[a] - rest_positions_[b]).norm();
-}
-
 DistanceSpring SpringNetwork::spring(std::size_t i) const {
   const SpringEnds& s = springs_[i];
-  return {s.a, s.b, restLength(s.a, s.b), s.tension_only};
+  return {s.a, s.b, (rest_positions_[s.a] - rest_positions_[s.b]).norm(), s.tension_only};
 }
 
 SpringNetwork SpringNetwork::crossover(const ClothMesh& mesh, const MeshTopology& topology, double compliance,

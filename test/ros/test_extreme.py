@@ -157,12 +157,10 @@ class NodeFixture(unittest.TestCase):
         # A window short of the rate while every tick took less than half its period means the node was not
         # scheduled (a starved test machine: one 1 s window at 54.9 Hz with ticks of 5.9 ms at most), not that
         # the input slowed the solver: allowed within SCHEDULING_TOLERANCE. Slow ticks get the 5 % bound.
-        if outside and longest_tick < 0.5 / self.rate:
-            outside = [w for w in windows if abs(w - self.rate) > SCHEDULING_TOLERANCE * self.rate]
-            self.assertEqual(outside, [], 'achieved_rate windows outside %.1f Hz +- %.0f %% with every tick under half '
-                             'its period: %s' % (self.rate, 100 * SCHEDULING_TOLERANCE, detail))
-            return states
-        self.assertEqual(outside, [], 'achieved_rate windows outside %.1f Hz +- 5 %%: %s' % (self.rate, detail))
+        tolerance = SCHEDULING_TOLERANCE if outside and longest_tick < 0.5 / self.rate else RATE_TOLERANCE
+        outside = [w for w in windows if abs(w - self.rate) > tolerance * self.rate]
+        self.assertEqual(outside, [], 'achieved_rate windows outside %.1f Hz +- %.0f %%: %s'
+                         % (self.rate, 100 * tolerance, detail))
         return states
 
     def report(self, text):

@@ -129,7 +129,6 @@ class SpringNetwork {
                 const BendingLevels& levels);
   /// The vertices v's tight springs go to (depend on the topology only).
   const std::vector<VertexIndex>& tightTargets(VertexIndex v);
-  double restLength(VertexIndex a, VertexIndex b) const;
 
   std::vector<Vec3> rest_positions_;
   BendingModel model_;
