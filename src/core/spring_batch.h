@@ -63,6 +63,13 @@ inline SpringBatch makeSpringBatch(const DistanceSpring springs[], int count) {
 /// One XPBD projection of the batch's springs, of a network with compliance scale `compliance_scale`.
 /// `positions`, `previous` and `inverse_masses` are the state's flat arrays (3 doubles per vertex for the
 /// positions).
+// GCC 12 reports the lane-by-lane fill of the zero-initialised va and vb below as a use of uninitialised
+// values (-Wmaybe-uninitialized, 16 times in a build of stages.cpp): a false positive of its vector lowering,
+// silenced here rather than paid for with a different fill in the hottest kernel.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 template <bool kDamped>
 SBD_CLOTH_ALWAYS_INLINE inline void solveSpringBatch(const SpringBatch& batch, double compliance_scale,
                                                      const XpbdSubstep& step, double* positions,
@@ -130,5 +137,8 @@ SBD_CLOTH_ALWAYS_INLINE inline void solveSpringBatch(const SpringBatch& batch, d
     positions[3 * b + 2] = xb.z[lane];
   }
 }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 }  // namespace sbd_cloth

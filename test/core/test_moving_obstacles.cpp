@@ -269,7 +269,9 @@ TEST(MeshObstacles, TreeQueriesAgreeWithTheRoundSphere) {
     Vec3 n2;
     const bool found = sphere->closest(p, 0.05, &bounded, &n2);
     EXPECT_EQ(found, std::abs(distance) <= 0.05) << formatVec(p);
-    if (found) EXPECT_DOUBLE_EQ(bounded, distance);
+    if (found) {
+      EXPECT_DOUBLE_EQ(bounded, distance);
+    }
   }
 }
 

@@ -85,7 +85,7 @@ inline TriangleConstraintEval evaluateStrainConstraint(const Vec3& x0, const Vec
   deformationGradient(x0, x1, x2, qinv, &f1, &f2);
   TriangleConstraintEval eval;
   // dC/df1 and dC/df2; the chain rule df1/dx_k = Qinv(k-1, 0) I, df2/dx_k = Qinv(k-1, 1) I gives dC/dx_k.
-  Vec3 d_f1, d_f2;
+  Vec3 d_f1 = Vec3::Zero(), d_f2 = Vec3::Zero();  // every case sets both; zero keeps GCC from guessing
   switch (component) {
     case StrainComponent::kStretchU:
     case StrainComponent::kStretchV: {
