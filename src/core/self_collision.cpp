@@ -669,9 +669,9 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
 void SelfCollision::findTangles(const std::vector<Vec3>& x) {
   if (piercing_edges_ > 0) std::fill(tangled_.begin(), tangled_.end(), 0);
   piercing_edges_ = 0;
-  for (const std::uint64_t key : vertex_triangle_) {
-    const int v = firstOf(key);
-    const Triangle& tri = triangles_[secondOf(key)];
+  for (const Candidate& candidate : vertex_triangle_) {
+    const int v = firstOf(candidate.key);
+    const Triangle& tri = triangles_[secondOf(candidate.key)];
     const Vec3 &a = x[tri[0]], &b = x[tri[1]], &c = x[tri[2]];
     const Vec3 normal = (b - a).cross(c - a);
     const double side = normal.dot(x[v] - a);
@@ -760,7 +760,8 @@ void SelfCollision::findCandidates(const std::vector<Vec3>& positions, const std
       predict(static_cast<std::size_t>(v));
     }
     // The old candidates of the vertices that left are found again below with their new paths.
-    auto involves = [this](std::uint64_t key, bool edges) {
+    auto involves = [this](const Candidate& candidate, bool edges) {
+      const std::uint64_t key = candidate.key;
       if (edges) {
         const Edge &e = edges_[firstOf(key)], &f = edges_[secondOf(key)];
         return is_left_[e.a] || is_left_[e.b] || is_left_[f.a] || is_left_[f.b];
@@ -769,10 +770,10 @@ void SelfCollision::findCandidates(const std::vector<Vec3>& positions, const std
       return is_left_[firstOf(key)] || is_left_[tri[0]] || is_left_[tri[1]] || is_left_[tri[2]];
     };
     vertex_triangle_.erase(std::remove_if(vertex_triangle_.begin(), vertex_triangle_.end(),
-                                          [&](std::uint64_t key) { return involves(key, false); }),
+                                          [&](const Candidate& c) { return involves(c, false); }),
                            vertex_triangle_.end());
     edge_edge_.erase(std::remove_if(edge_edge_.begin(), edge_edge_.end(),
-                                    [&](std::uint64_t key) { return involves(key, true); }),
+                                    [&](const Candidate& c) { return involves(c, true); }),
                      edge_edge_.end());
   } else {
     for (std::size_t v = 0; v < n; ++v) predict(v);
@@ -1124,10 +1125,16 @@ void SelfCollision::emitVertexTriangle(int v, int t, const MotionBox& triangle_m
   }
   // The pair's distance now (on the paths, at their common time) against the thickness plus the largest
   // predicted relative displacement within the horizon and two slacks.
-  const double reach = thickness_ + slack_[v] + std::max({slack_[tri[0]], slack_[tri[1]], slack_[tri[2]]}) +
-                       std::max({relativeReach(v, tri[0]), relativeReach(v, tri[1]), relativeReach(v, tri[2])});
-  if (pointTriangleDistance(query_positions_[v], query_positions_[tri[0]], query_positions_[tri[1]],
-                            query_positions_[tri[2]]) < reach) vertex_triangle_.push_back(pairKey(v, t));
+  const double slacks = slack_[v] + std::max({slack_[tri[0]], slack_[tri[1]], slack_[tri[2]]});
+  const double reach =
+      thickness_ + slacks +
+      std::max({relativeReach(v, tri[0]), relativeReach(v, tri[1]), relativeReach(v, tri[2])});
+  const double distance = pointTriangleDistance(query_positions_[v], query_positions_[tri[0]],
+                                                query_positions_[tri[1]], query_positions_[tri[2]]);
+  if (distance < reach) {
+    const int corners[3] = {static_cast<int>(tri[0]), static_cast<int>(tri[1]), static_cast<int>(tri[2])};
+    vertex_triangle_.push_back({pairKey(v, t), wakeTime(distance, slacks, &v, 1, corners, 3)});
+  }
 }
 
 void SelfCollision::emitEdgeEdge(int e, int f, const MotionBox& first, const MotionBox& second) {
@@ -1141,13 +1148,17 @@ void SelfCollision::emitEdgeEdge(int e, int f, const MotionBox& first, const Mot
       !spendPairTest()) {
     return;
   }
-  const double reach = thickness_ + std::max(slack_[a.a], slack_[a.b]) + std::max(slack_[b.a], slack_[b.b]) +
+  const double slacks = std::max(slack_[a.a], slack_[a.b]) + std::max(slack_[b.a], slack_[b.b]);
+  const double reach = thickness_ + slacks +
                        std::max({relativeReach(a.a, b.a), relativeReach(a.a, b.b), relativeReach(a.b, b.a),
                                  relativeReach(a.b, b.b)});
   double s, u;
-  if (closestPointsOfSegments(query_positions_[a.a], query_positions_[a.b], query_positions_[b.a],
-                              query_positions_[b.b], &s, &u) < reach * reach) {
-    edge_edge_.push_back(pairKey(e, f));
+  const double distance_squared = closestPointsOfSegments(
+      query_positions_[a.a], query_positions_[a.b], query_positions_[b.a], query_positions_[b.b], &s, &u);
+  if (distance_squared < reach * reach) {
+    const int first[2] = {static_cast<int>(a.a), static_cast<int>(a.b)};
+    const int second[2] = {static_cast<int>(b.a), static_cast<int>(b.b)};
+    edge_edge_.push_back({pairKey(e, f), wakeTime(std::sqrt(distance_squared), slacks, first, 2, second, 2)});
   }
 }
 
@@ -1178,7 +1189,13 @@ int SelfCollision::solve(std::vector<Vec3>* positions, const std::vector<Vec3>& 
     step_start_ = saved_start;
   }
   int contacts = 0;
-  for (const std::uint64_t key : vertex_triangle_) {
+  // Candidates that cannot be within the thickness by the substep's end are passed over; once the budget has
+  // run out, vertices are no longer held to their paths, so every candidate is solved.
+  const double awake_by =
+      exhausted_ ? std::numeric_limits<double>::infinity() : substep_start + h * (1.0 + 1e-9);
+  for (const Candidate& candidate : vertex_triangle_) {
+    if (candidate.wake > awake_by) continue;
+    const std::uint64_t key = candidate.key;
     const int v = firstOf(key);
     const Triangle& tri = triangles_[secondOf(key)];
     const double w[4] = {inverse_masses[v], inverse_masses[tri[0]], inverse_masses[tri[1]],
@@ -1190,7 +1207,9 @@ int SelfCollision::solve(std::vector<Vec3>* positions, const std::vector<Vec3>& 
     const Vec3* const ps[4] = {&previous[v], &previous[tri[0]], &previous[tri[1]], &previous[tri[2]]};
     contacts += solveVertexTriangleContact(xs, ps, w, thickness_, friction) ? 1 : 0;
   }
-  for (const std::uint64_t key : edge_edge_) {
+  for (const Candidate& candidate : edge_edge_) {
+    if (candidate.wake > awake_by) continue;
+    const std::uint64_t key = candidate.key;
     const Edge& e = edges_[firstOf(key)];
     const Edge& f = edges_[secondOf(key)];
     const double w[4] = {inverse_masses[e.a], inverse_masses[e.b], inverse_masses[f.a], inverse_masses[f.b]};

@@ -8,7 +8,10 @@
 #include <sbd_cloth/core/topology.h>
 #include <sbd_cloth/core/types.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace sbd_cloth {
@@ -154,6 +157,29 @@ class SelfCollision {
     const Vec3 dv = velocity_[p] - velocity_[q], da = acceleration_[p] - acceleration_[q];
     return (dv + da * from).norm() * (to - from) + 0.5 * da.norm() * (to - from) * (to - from);
   }
+  /// How long after the query time (step_start_) the predicted relative displacement of vertices p and q can
+  /// first reach `gap` (m, > 0): the smallest tau with |dv + da from| tau + |da| tau^2 / 2 = gap, the bound
+  /// relativeReach() takes at the horizon's end; infinity when they do not move against each other.
+  double reachTime(int p, int q, double gap) const {
+    const double from = step_start_ - origin_time_;
+    const Vec3 da = acceleration_[p] - acceleration_[q];
+    const double linear = (velocity_[p] - velocity_[q] + da * from).norm(), quadratic = 0.5 * da.norm();
+    if (quadratic > 0.0) return 2.0 * gap / (linear + std::sqrt(linear * linear + 4.0 * quadratic * gap));
+    return linear > 0.0 ? gap / linear : std::numeric_limits<double>::infinity();
+  }
+  /// When a candidate whose primitives are `distance` apart at the query time can first come within the
+  /// thickness: the query time plus the earliest reachTime() of its vertex pairs, or -infinity when it is
+  /// within reach already.
+  double wakeTime(double distance, double slacks, const int* first, int first_count, const int* second,
+                  int second_count) const {
+    const double gap = distance - thickness_ - slacks;
+    if (!(gap > 0.0)) return -std::numeric_limits<double>::infinity();
+    double earliest = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < first_count; ++i)
+      for (int j = 0; j < second_count; ++j)
+        earliest = std::min(earliest, reachTime(first[i], second[j], gap));
+    return step_start_ + earliest;
+  }
   /// Where vertex v's predicted path is at `time` (s since construction).
   Vec3 predicted(int v, double time) const {
     const double tau = time - origin_time_;
@@ -253,8 +279,17 @@ class SelfCollision {
 
   // Candidate pairs, and the predicted paths the vertices must stay near for them to remain complete:
   // x(tau) = origin + velocity (tau - origin_time) + acceleration (tau - origin_time)^2 / 2.
-  std::vector<std::uint64_t> vertex_triangle_;  // vertex << 32 | triangle
-  std::vector<std::uint64_t> edge_edge_;        // edge << 32 | other edge, edge < other edge
+  // Each with the time (s since construction) before which its primitives cannot come within the thickness
+  // on their predicted paths (wakeTime()): solve() passes over it until then without reading its vertices.
+  // A pair found for a whole horizon may be out of reach for its first substeps (a swing's far side, a layer
+  // still falling): 41 % of the candidates a substep in the 100 x 100 corner fall, 43 % in the 25 x 25
+  // crumple, 11 % in the 50 x 50 fold, whose layers rest within reach.
+  struct Candidate {
+    std::uint64_t key;
+    double wake;
+  };
+  std::vector<Candidate> vertex_triangle_;  // key: vertex << 32 | triangle
+  std::vector<Candidate> edge_edge_;        // key: edge << 32 | other edge, edge < other edge
   // Times are in s since construction (step_start_: the current step's start).
   std::vector<Vec3> origin_, velocity_, acceleration_;
   std::vector<MotionBox> vertex_motion_;        // per vertex, at the latest refit's query time
