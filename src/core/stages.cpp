@@ -3,6 +3,7 @@
 #include <sbd_cloth/core/bending_kernels.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdlib>
 #include <limits>
@@ -610,16 +611,21 @@ void SelfCollisionStage::enable(double thickness) {
 void SelfCollisionStage::beginStep(const SolverState& state, const SolverOptions& options, double dt,
                                    double thickness) {
   contacts_ = 0;
+  time_ = 0.0;
   if (!options.self_collision.enabled || !detector_) return;
+  const auto start = std::chrono::steady_clock::now();
   detector_->beginStep(state.positions, state.velocities, state.inverse_masses, options.gravity, dt,
                        thickness, options.substeps);
+  time_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 void SelfCollisionStage::solve(SolverState& state, const SubstepContext& context) {
   if (!context.options->self_collision.enabled || !detector_) return;
+  const auto start = std::chrono::steady_clock::now();
   contacts_ = detector_->solve(&state.positions, state.previous_positions, state.inverse_masses,
                                context.options->self_collision.friction, context.h, context.substep,
                                context.options->substeps);
+  time_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 void ObstacleContactStage::beginSubstep(const SolverState& /*state*/, const SubstepContext& context) {

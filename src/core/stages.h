@@ -211,6 +211,8 @@ class SelfCollisionStage : public ConstraintStage {
   void beginStep(const SolverState& state, const SolverOptions& options, double dt, double thickness);
   /// Active contacts of the latest substep.
   int contacts() const { return contacts_; }
+  /// Wall-clock time spent in this step's beginStep() and solve() calls so far, s.
+  double time() const { return time_; }
   /// Null until enable().
   const SelfCollision* detector() const { return detector_.get(); }
 
@@ -220,6 +222,7 @@ class SelfCollisionStage : public ConstraintStage {
   std::vector<Vec3> rest_positions_;
   std::unique_ptr<SelfCollision> detector_;
   int contacts_ = 0;
+  double time_ = 0.0;
 };
 
 /// Obstacle contact (ObstacleContacts, obstacles.h: obstacles moving along pose targets, positional friction

@@ -17,6 +17,8 @@ namespace {
 constexpr double kStatusPeriod = 5.0;
 /// Wall-clock seconds over which the achieved rate and the real-time factor are measured.
 constexpr double kRateWindow = 1.0;
+/// A falling-behind warning names self-collision as the cause when it took at least this share of the ticks.
+constexpr double kSelfCollisionShareToName = 0.5;
 /// Wall-clock seconds a service call waits for the tick that applies its command.
 constexpr double kServiceTimeout = 5.0;
 /// Obstacles follow their tf frames this far behind ROS time, s, so that tf interpolates between two
@@ -561,6 +563,9 @@ void ClothNode::monitor(double tick_wall_time) {
   }
   ++window_ticks_;
   ++status_ticks_;
+  window_tick_time_ += tick_wall_time;
+  window_self_collision_time_ += solver_->metrics().self_collision_time;
+  status_self_collision_time_ += solver_->metrics().self_collision_time;
   sum_tick_wall_time_ += tick_wall_time;
   max_tick_wall_time_ = std::max(max_tick_wall_time_, tick_wall_time);
   const ros::WallTime wall_now = ros::WallTime::now();
@@ -576,29 +581,46 @@ void ClothNode::monitor(double tick_wall_time) {
     // ROS time asked for ros_elapsed * rate ticks (fewer under a slow /clock); fewer than that is falling
     // behind.
     if (window_ticks_ < diagnostic_thresholds_.rate_fraction * asked_ticks) {
+      // Name the likeliest cause: self-collision of a cloth folded or heaped onto itself can cost several
+      // times the cloth alone (docs/results.md), and only the user can trade it away.
+      const double self_collision_share =
+          window_tick_time_ > 0.0 ? window_self_collision_time_ / window_tick_time_ : 0.0;
+      char cause[256] = "";
+      if (self_collision_share >= kSelfCollisionShareToName) {
+        std::snprintf(
+            cause, sizeof cause,
+            "; self-collision took %.0f %% of the ticks' time (a cloth folded or heaped onto itself): "
+            "~self_collision/enabled false, a coarser mesh or a lower ~rate make the ticks shorter",
+            100.0 * self_collision_share);
+      }
       ROS_WARN_THROTTLE(kStatusPeriod,
                         "falling behind: %d ticks in %.2f s of ROS time instead of %.0f (%.1f Hz of %g Hz, "
-                        "real-time factor %.2f)",
+                        "real-time factor %.2f)%s",
                         window_ticks_, ros_elapsed, ros_elapsed * options_.rate_hz, achieved_rate_,
-                        options_.rate_hz, real_time_factor_);
+                        options_.rate_hz, real_time_factor_, cause);
     }
     window_start_wall_ = wall_now;
     window_start_ros_ = ros_now;
     window_ticks_ = 0;
+    window_tick_time_ = 0.0;
+    window_self_collision_time_ = 0.0;
   }
   const double status_elapsed = (wall_now - status_start_).toSec();
   if (status_elapsed < kStatusPeriod) return;
   ROS_INFO(
-      "%.1f Hz (real-time factor %.2f), tick %.2f ms mean / %.2f ms max of %.1f ms; max stretch %.3f, "
-      "%d degenerate, %d self-contacts; markers %.1f Hz to %u subscriber(s), state to %u",
+      "%.1f Hz (real-time factor %.2f), tick %.2f ms mean / %.2f ms max of %.1f ms (self-collision %.2f ms "
+      "mean); max stretch %.3f, %d degenerate, %d self-contacts; markers %.1f Hz to %u subscriber(s), state "
+      "to "
+      "%u",
       achieved_rate_, real_time_factor_, 1e3 * sum_tick_wall_time_ / std::max(1, status_ticks_),
-      1e3 * max_tick_wall_time_, 1e3 * period, solver_->metrics().max_stretch,
-      solver_->metrics().degenerate_triangles, solver_->metrics().self_contacts,
-      marker_publishes_.exchange(0) / status_elapsed,
+      1e3 * max_tick_wall_time_, 1e3 * period, 1e3 * status_self_collision_time_ / std::max(1, status_ticks_),
+      solver_->metrics().max_stretch, solver_->metrics().degenerate_triangles,
+      solver_->metrics().self_contacts, marker_publishes_.exchange(0) / status_elapsed,
       markers_pub_.getNumSubscribers(), state_pub_.getNumSubscribers());
   status_start_ = wall_now;
   status_ticks_ = 0;
   sum_tick_wall_time_ = 0.0;
+  status_self_collision_time_ = 0.0;
   max_tick_wall_time_ = 0.0;
 }
 

@@ -208,6 +208,28 @@ TEST(SelfCollisionSolver, ClothFallingFromACornerOverItself) {
   EXPECT_GT(most_contacts, 0);
 }
 
+// StepMetrics::self_collision_time is the part of step_time spent in self-collision (the node names it when
+// it falls behind): positive and within the step while self-collision is on, zero while it is off.
+TEST(SelfCollisionSolver, StepMetricsTimeTheSelfCollisionWithinTheStep) {
+  GridSpec grid;
+  grid.nx = grid.ny = 20;
+  grid.plane = GridPlane::kXY;
+  const ClothMesh mesh = makeGridMesh(grid);
+  for (const bool enabled : {true, false}) {
+    ClothSolver solver(mesh, withSelfCollision(enabled));
+    solver.pin(0);
+    for (int step = 0; step < 30; ++step) {
+      const StepMetrics& metrics = solver.step(1.0 / 60);
+      if (enabled) {
+        EXPECT_GT(metrics.self_collision_time, 0.0) << "step " << step;
+        EXPECT_LT(metrics.self_collision_time, metrics.step_time) << "step " << step;
+      } else {
+        EXPECT_EQ(metrics.self_collision_time, 0.0) << "step " << step;
+      }
+    }
+  }
+}
+
 // The broad phase's horizon: a step's candidates cover every pair whose relative motion can close its gap
 // within the horizon, so when the cloth's parts move fast against each other the horizon is cut to whole
 // substeps over which the spread of the velocities covers at most kHorizonReach (8) thicknesses, and no fewer

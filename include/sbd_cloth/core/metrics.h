@@ -18,6 +18,9 @@ struct StepMetrics {
   double kinetic_energy = 0.0;    ///< J
   int self_contacts = 0;          ///< self-collision contacts active in the last substep of the last step
   double step_time = 0.0;         ///< wall-clock time of the last step(), s
+  /// Wall-clock time of the last step() spent in self-collision (its broad phase and contacts), s; 0 while it
+  /// is disabled. Tells a slow step's cause: a cloth folded onto itself costs several times the cloth alone.
+  double self_collision_time = 0.0;
   bool recovered = false;         ///< the last step produced a non-finite value and was rolled back
   int recoveries = 0;             ///< rollbacks since construction
 };

@@ -147,9 +147,12 @@ class ClothNode {
   ros::WallTime window_start_wall_;
   ros::Time window_start_ros_;
   int window_ticks_ = 0;
+  double window_tick_time_ = 0.0;            // wall time of the window's ticks, s
+  double window_self_collision_time_ = 0.0;  // of which the solver's self-collision, s
   int status_ticks_ = 0;
   double max_tick_wall_time_ = 0.0;
   double sum_tick_wall_time_ = 0.0;
+  double status_self_collision_time_ = 0.0;  // the solver's self-collision within sum_tick_wall_time_, s
   std::atomic<int> marker_publishes_{0};  // counted by the marker thread, read and reset by the status line
   ros::WallTime status_start_;
 
