@@ -105,13 +105,17 @@ void ClothSolver::buildStages(const ClothMesh& mesh) {
   stages_.push_back(std::make_unique<StrainTriangleStage>(triangles_, state_.vertexCount()));
   // After the iterations, before the contacts: no triangle leaves the substep folded over all its neighbours.
   stages_.push_back(std::make_unique<FoldStopStage>(FoldStops(mesh, *topology_)));
-  // Then no mesh edge leaves the substep stretched beyond options.stretch_limit (after the stops, whose
-  // openings move vertices).
-  stages_.push_back(std::make_unique<StretchLimitStage>(*topology_, mesh.positions));
   auto self_collision = std::make_unique<SelfCollisionStage>(mesh.triangles, *topology_, mesh.positions);
   self_collision_ = self_collision.get();
   stages_.push_back(std::move(self_collision));
   if (options_.self_collision.enabled) self_collision_->enable(selfCollisionThickness());
+  // Then no mesh edge leaves the substep stretched beyond options.stretch_limit: after the stops, whose
+  // openings move vertices, and after self-collision, whose contacts otherwise had the last word against the
+  // cloth. A cloth hanging from one corner gathers to its pin closer than the thickness; contacts holding a
+  // boundary vertex three cells from the pin a thickness off edges one and two cells away stretched its edge
+  // to 2.14 over 20 steps at 60 x 60 until it went through, and the cloth stayed tangled (docs/results.md).
+  // Layers the limit pulls closer than the thickness are still on their sides.
+  stages_.push_back(std::make_unique<StretchLimitStage>(*topology_, mesh.positions));
   auto contacts = std::make_unique<ObstacleContactStage>(masses_);
   contacts_ = contacts.get();
   stages_.push_back(std::move(contacts));

@@ -472,11 +472,11 @@ TEST(ClothSolver, NonFiniteStepIsRolledBackAndReported) {
 }
 
 // The stage list of constraint_stage.h: bending first, the strain triangles last among the iterated stages,
-// the fold stops, the stretch limit, self-collision and then the obstacle contacts once per substep after
+// the fold stops, self-collision, the stretch limit and then the obstacle contacts once per substep after
 // them; counts come from the stages.
 TEST(ClothSolver, StagesRunInTheDocumentedOrder) {
   const std::vector<std::string> after = {"bending rigidity", "strain triangles", "fold stops",
-                                          "stretch limit",    "self-collision",   "obstacle contacts"};
+                                          "self-collision",   "stretch limit",    "obstacle contacts"};
   auto with = [&](const char* bending) {
     std::vector<std::string> names{bending};
     names.insert(names.end(), after.begin(), after.end());

@@ -17,10 +17,11 @@
 //      among the iterated stages, so that the membrane has the last word in every iteration;
 //   3. "fold stops" (once per substep after the iterations; FoldStopStage: no triangle leaves the substep
 //      folded over all its neighbours, fold_stops.h);
-//   4. "stretch limit" (once per substep after the iterations; StretchLimitStage: no mesh edge leaves it
-//      longer than options.stretch_limit (1.2) times its rest length, swept outwards from the held vertices);
-//   5. "self-collision" (once per substep after the iterations; SelfCollisionStage, whose broad phase runs
+//   4. "self-collision" (once per substep after the iterations; SelfCollisionStage, whose broad phase runs
 //      once per step before the substeps);
+//   5. "stretch limit" (once per substep after the iterations; StretchLimitStage: no mesh edge leaves it
+//      longer than options.stretch_limit (1.2) times its rest length, swept outwards from the held vertices;
+//      after self-collision, so that contacts cannot stretch the cloth past it);
 //   6. "obstacle contacts" (once per substep after the iterations; ObstacleContactStage: obstacles moving
 //      along pose targets, friction relative to their surfaces).
 // Adding a stage: derive from ConstraintStage in src/core (private
