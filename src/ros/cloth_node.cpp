@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <utility>
 
@@ -609,9 +610,8 @@ void ClothNode::monitor(double tick_wall_time) {
   if (status_elapsed < kStatusPeriod) return;
   ROS_INFO(
       "%.1f Hz (real-time factor %.2f), tick %.2f ms mean / %.2f ms max of %.1f ms (self-collision %.2f ms "
-      "mean); max stretch %.3f, %d degenerate, %d self-contacts; markers %.1f Hz to %u subscriber(s), state "
-      "to "
-      "%u",
+      "mean); max stretch %.3f, %d degenerate, %d self-contacts; markers %.1f Hz to %u subscriber(s), "
+      "state to %u",
       achieved_rate_, real_time_factor_, 1e3 * sum_tick_wall_time_ / std::max(1, status_ticks_),
       1e3 * max_tick_wall_time_, 1e3 * period, 1e3 * status_self_collision_time_ / std::max(1, status_ticks_),
       solver_->metrics().max_stretch, solver_->metrics().degenerate_triangles,
