@@ -179,7 +179,7 @@ bool TriangleMeshShape::closest(const Vec3& p, double max_distance, double* sign
     }
   }
   if (best_triangle < 0) return false;
-  Vec3 pseudo_normal;
+  Vec3 pseudo_normal = face_normals_[best_triangle];  // every case sets it; a start keeps GCC from guessing
   switch (best_feature) {
     case Feature::kFace: pseudo_normal = face_normals_[best_triangle]; break;
     case Feature::kVertex0: pseudo_normal = vertex_normals_[triangles_[best_triangle][0]]; break;
