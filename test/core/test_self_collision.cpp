@@ -317,15 +317,17 @@ TeleportRun teleportGrasp(bool self_collision, double jump = 10.0, int seconds_a
 // Whether the last knots of the teleported cloth come apart is chaotic: over 42 jumps of 9.995-10.76 m, 9
 // (and 11 with the held triangles at half weight in the rigidity) kept 2-36 of their 4,000-6,000 intersecting
 // pairs for good, the others were untangled 1.4-2.8 s after the jump; with the stretch limit after the
-// contacts the worst is 1,000-2,800 pairs and 1 of these 8 jumps keeps 77 (docs/results.md "self_collision").
-// One jump passing or not says little, so eight jumps: each is left with a remnant of at most 100 pairs, with
-// the stretch bounded, and at least three quarters of them untangle completely within 3 s.
+// contacts the worst is 1,000-2,800 pairs (945 for one jump in the clang builds) and 1 of these 8 jumps keeps
+// 77 (docs/results.md "self_collision"). One jump passing or not says little, so eight jumps: each goes
+// through itself by far more than the remnant allowed, is left with at most 100 pairs, with the stretch
+// bounded, and at least three quarters of them untangle completely within 3 s.
 TEST(SelfCollisionUntangling, GraspTeleportedTenMetres) {
   int untangled = 0;
   for (int k = 0; k < 8; ++k) {
     const double jump = 10.0 + 0.125 * k;
     const TeleportRun with = teleportGrasp(true, jump, 3);
-    EXPECT_GT(with.most_intersecting_pairs, 1000) << jump << " m: the jump no longer puts the cloth through itself";
+    EXPECT_GT(with.most_intersecting_pairs, 500)
+        << jump << " m: the jump no longer puts the cloth through itself";
     EXPECT_LE(with.final_intersecting_pairs, 100) << jump << " m";
     EXPECT_LT(with.final_max_stretch, 1.2) << jump << " m";
     untangled += with.final_intersecting_pairs == 0;
