@@ -1132,8 +1132,8 @@ void SelfCollision::emitVertexTriangle(int v, int t, const MotionBox& triangle_m
   const double distance = pointTriangleDistance(query_positions_[v], query_positions_[tri[0]],
                                                 query_positions_[tri[1]], query_positions_[tri[2]]);
   if (distance < reach) {
-    const int corners[3] = {static_cast<int>(tri[0]), static_cast<int>(tri[1]), static_cast<int>(tri[2])};
-    vertex_triangle_.push_back({pairKey(v, t), wakeTime(distance, slacks, &v, 1, corners, 3)});
+    const VertexIndex vertex = v;
+    vertex_triangle_.push_back({pairKey(v, t), wakeTime(distance, slacks, &vertex, 1, tri.data(), 3)});
   }
 }
 
@@ -1156,8 +1156,7 @@ void SelfCollision::emitEdgeEdge(int e, int f, const MotionBox& first, const Mot
   const double distance_squared = closestPointsOfSegments(
       query_positions_[a.a], query_positions_[a.b], query_positions_[b.a], query_positions_[b.b], &s, &u);
   if (distance_squared < reach * reach) {
-    const int first[2] = {static_cast<int>(a.a), static_cast<int>(a.b)};
-    const int second[2] = {static_cast<int>(b.a), static_cast<int>(b.b)};
+    const VertexIndex first[2] = {a.a, a.b}, second[2] = {b.a, b.b};
     edge_edge_.push_back({pairKey(e, f), wakeTime(std::sqrt(distance_squared), slacks, first, 2, second, 2)});
   }
 }

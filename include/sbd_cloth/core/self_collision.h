@@ -170,8 +170,8 @@ class SelfCollision {
   /// When a candidate whose primitives are `distance` apart at the query time can first come within the
   /// thickness: the query time plus the earliest reachTime() of its vertex pairs, or -infinity when it is
   /// within reach already.
-  double wakeTime(double distance, double slacks, const int* first, int first_count, const int* second,
-                  int second_count) const {
+  double wakeTime(double distance, double slacks, const VertexIndex* first, int first_count,
+                  const VertexIndex* second, int second_count) const {
     const double gap = distance - thickness_ - slacks;
     if (!(gap > 0.0)) return -std::numeric_limits<double>::infinity();
     double earliest = std::numeric_limits<double>::infinity();
