@@ -22,12 +22,24 @@ constexpr std::uint64_t pairKey(std::size_t first, std::size_t second) {
 constexpr int firstOf(std::uint64_t key) { return static_cast<int>(key >> 32); }
 constexpr int secondOf(std::uint64_t key) { return static_cast<int>(key & 0xffffffffu); }
 
+/// The most a contact's correction may move one particle, in units of the correction (applyCorrection()).
+constexpr double kMaxLeverage = 4.0;
+
 /// Splits a relative correction `delta` of the contact's "pair" coordinate sum_k coefficient_k x_k over the
 /// four particles by inverse mass (the XPBD / PBD update for a constraint with gradient coefficient_k * n).
+/// No particle moves by more than kMaxLeverage times `delta`: where the only free particle has a small
+/// coefficient (a contact point next to a held corner, the others held), the exact update moves it by
+/// delta / coefficient, metres for a millimetre's correction (a 64 x 64 cloth crushed by pins and grasps
+/// threw a vertex 800 m in one substep, then 1e35 m). With every particle free the factors are at most
+/// about 1.4 (equal masses), so only such held levers are shortened; the rest of their correction is left to
+/// the next substeps.
 void applyCorrection(Vec3* const x[4], const double w[4], const double coefficient[4], double weight_sum,
                      const Vec3& delta) {
   for (int k = 0; k < 4; ++k) {
-    if (w[k] > 0.0) *x[k] += (w[k] * coefficient[k] / weight_sum) * delta;
+    if (w[k] > 0.0) {
+      const double factor = std::clamp(w[k] * coefficient[k] / weight_sum, -kMaxLeverage, kMaxLeverage);
+      *x[k] += factor * delta;
+    }
   }
 }
 
@@ -632,6 +644,7 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
   last_velocity_ = velocities;
   fixed_.resize(n);
   for (std::size_t v = 0; v < n; ++v) fixed_[v] = inverse_masses[v] > 0.0 ? 0 : 1;
+  updateWad(dt);
   pair_tests_ = 0;
   exhausted_ = false;
   step_start_ += last_step_;
@@ -651,6 +664,29 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
   left_.clear();
   findCandidates(positions, velocities, step_start_, left_);
   findTangles(positions);
+}
+
+// A wad (kWadSteps): kWadSteps consecutive steps over the full bound start it, as many within its smaller
+// bound end it, and so does a probe, a step with the full bound every kWadProbeInterval seconds, that stays
+// within it (a heap at rest can need more than the smaller bound but less than the full one).
+void SelfCollision::updateWad(double dt) {
+  steps_over_budget_ = exhausted_ ? steps_over_budget_ + 1 : 0;
+  steps_within_budget_ = exhausted_ ? 0 : steps_within_budget_ + 1;
+  if (!in_wad_) {
+    in_wad_ = steps_over_budget_ >= kWadSteps;
+    time_since_probe_ = 0.0;
+  } else if ((probing_ && !exhausted_) || (!probing_ && steps_within_budget_ >= kWadSteps)) {
+    in_wad_ = false;
+  }
+  probing_ = false;
+  if (in_wad_) {
+    time_since_probe_ += dt;
+    if (time_since_probe_ >= kWadProbeInterval * (1.0 - 1e-9)) {
+      probing_ = true;
+      time_since_probe_ = 0.0;
+    }
+  }
+  budget_fraction_ = in_wad_ && !probing_ ? kWadBudgetFraction : 1.0;
 }
 
 // Untangling, after Baraff, Witkin and Kass 2003 ("Untangling cloth", SIGGRAPH): a cloth that got through

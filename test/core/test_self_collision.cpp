@@ -1,10 +1,11 @@
 // Self-collision kernels, the self-intersection counter, and the fold and crumple scenes in the core solver.
+#include <gtest/gtest.h>
 #include <sbd_cloth/core/cloth_solver.h>
+#include <sbd_cloth/core/obstacles.h>
 #include <sbd_cloth/core/self_collision.h>
 
-#include <gtest/gtest.h>
-
 #include <algorithm>
+#include <cmath>
 
 #include "../../bench/self_collision_scenes.h"
 
@@ -102,6 +103,35 @@ TEST(SelfCollisionKernels, EdgeEdge) {
   Vec3* y[4] = {&r1, &r2, &q1, &q2};
   const Vec3* previous_r[4] = {&r10, &r20, &q10, &q20};
   EXPECT_FALSE(solveEdgeEdgeContact(y, previous_r, w, kThickness, 0.0));
+}
+
+// A contact whose only free particle has a small coefficient (an edge held at one end, touched next to that
+// end; a triangle with two held corners, touched next to them): the exact update would move that particle by
+// the correction over its coefficient (100 times 8 mm here). It moves by at most 4 corrections, the right
+// way.
+TEST(SelfCollisionKernels, AHeldLeverMovesItsFreeEndAtMostFourCorrections) {
+  {
+    Vec3 p1(0, 0, 0.002), p2(1, 0, 0.002), q1(0.01, -0.5, 0), q2(0.01, 0.5, 0);
+    const Vec3 p10 = p1, p20 = p2, q10 = q1, q20 = q2;
+    Vec3* x[4] = {&p1, &p2, &q1, &q2};
+    const Vec3* previous[4] = {&p10, &p20, &q10, &q20};
+    const double w[4] = {0, 1, 0, 0};  // only p2 free; the closest points at s = 0.01, u = 0.5
+    ASSERT_TRUE(solveEdgeEdgeContact(x, previous, w, kThickness, 0.0));
+    const double correction = kThickness - 0.002;
+    EXPECT_NEAR((p2 - p20).norm(), 4.0 * correction, 1e-12);
+    EXPECT_GT(p2.z(), p20.z());  // away from the other edge
+    EXPECT_EQ(p1, p10);
+  }
+  {
+    Vec3 p(0.98, 0.01, 0.002), a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
+    const Vec3 p0 = p, a0 = a, b0 = b, c0 = c;
+    Vec3* x[4] = {&p, &a, &b, &c};
+    const Vec3* previous[4] = {&p0, &a0, &b0, &c0};
+    const double w[4] = {0, 1, 0, 0};  // only corner a free; p projects at barycentric weight 0.01 of a
+    ASSERT_TRUE(solveVertexTriangleContact(x, previous, w, kThickness, 0.0));
+    EXPECT_NEAR((a - a0).norm(), 4.0 * (kThickness - 0.002), 1e-12);
+    EXPECT_LT(a.z(), 0.0);  // away from the vertex above
+  }
 }
 
 TEST(SelfIntersections, MoellerTriangleTriangle) {
@@ -265,6 +295,74 @@ TEST(SelfCollisionBroadPhase, HorizonShrinksToTheSubstepsTheVelocitySpreadAllows
   EXPECT_EQ(broadPhaseBuildsInOneStep(1.5), 2);  // 5 substeps a horizon: builds at substeps 0 and 5
   EXPECT_EQ(broadPhaseBuildsInOneStep(2.0), 3);  // 4 substeps a horizon: builds at 0, 4 and 8
   EXPECT_EQ(broadPhaseBuildsInOneStep(3.0), 3);  // 2 would do, but a horizon is at least 4 of the 10
+}
+
+// A wad: a 24 x 24 cloth hanging from two corners, whose four grasps (3 x 3 patches) pull it together and
+// jerk it about for 2.5 s, runs out of the work bound at every step (100 candidates per vertex). After 15
+// such steps in a row it gets a sixteenth of the bound, and nothing in it is thrown away (the held levers,
+// AHeldLeverMovesItsFreeEndAtMostFourCorrections). Then one grasp lifts it and the others let go: the cloth
+// hangs and comes apart, and the full bound returns at the next probe (3 s of simulated time apart).
+TEST(SelfCollisionBudget, AWadGetsASixteenthOfTheBoundUntilItHangsFree) {
+  constexpr int kN = 24;
+  GridSpec grid;
+  grid.width = grid.height = 1.0;
+  grid.nx = grid.ny = kN;
+  grid.origin = Vec3(-0.5, 0.0, 1.5);
+  grid.plane = GridPlane::kXZ;
+  const ClothMesh mesh = makeGridMesh(grid);
+  ClothSolver solver(mesh, SolverOptions{});
+  solver.setObstacles({Obstacle::plane(Vec3::Zero(), Vec3::UnitZ(), 0.5)});
+  solver.pin(0);
+  solver.pin(kN - 1);
+  const int anchors[4] = {6 * kN + 6, 6 * kN + 18, 18 * kN + 6, 18 * kN + 18};
+  std::vector<GroupId> grasps;
+  for (const int anchor : anchors) {
+    std::vector<VertexIndex> patch;
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di) patch.push_back(anchor + dj * kN + di);
+    grasps.push_back(solver.addKinematicGroup(patch, Isometry3::Identity()));
+  }
+  const double dt = 1.0 / 30.0;
+  constexpr int kCrushSteps = 75, kSteps = 225;
+  const std::size_t wad_candidates = mesh.positions.size() * 100 / 16 + 1;
+  const SelfCollision& detector = *solver.selfCollision();
+  int wad_from = -1, full_again = -1;
+  for (int s = 0; s < kSteps; ++s) {
+    const double t = s * dt;
+    if (s == kCrushSteps) {
+      for (std::size_t g = 1; g < grasps.size(); ++g) solver.removeKinematicGroup(grasps[g]);
+      solver.unpin(0);
+      solver.unpin(kN - 1);
+    }
+    for (std::size_t g = 0; g < (s < kCrushSteps ? grasps.size() : 1); ++g) {
+      const Vec3 rest = mesh.positions[anchors[g]];
+      // To a common point 0.8 m up within 0.5 s, jerked about it by 15 cm out of phase; then lifted 1 m.
+      const double k = std::min(1.0, t / 0.5);
+      const Vec3 jerk(std::sin(7.0 * t + 1.7 * g), std::sin(5.3 * t + 2.9 * g), std::sin(6.1 * t + 0.7 * g));
+      Isometry3 pose = Isometry3::Identity();
+      pose.translation() = s < kCrushSteps ? Vec3(k * (Vec3(0, 0, 0.8) + 0.15 * jerk - rest))
+                                           : Vec3(0, 0, 0.8 + std::min(1.0, (s - kCrushSteps) * dt)) - rest;
+      solver.setGroupTarget(grasps[g], pose);
+    }
+    solver.step(dt);
+    for (const Vec3& x : solver.positions()) ASSERT_LT(x.norm(), 5.0) << "step " << s;
+    if (detector.budgetFraction() < 1.0) {
+      if (wad_from < 0) {
+        wad_from = s;
+        EXPECT_GE(detector.stepsOverBudget(), 15) << "a wad after fewer steps over the bound than 15";
+      }
+      EXPECT_DOUBLE_EQ(detector.budgetFraction(), 1.0 / 16.0);
+      EXPECT_LE(detector.vertexTriangleCandidates() + detector.edgeEdgeCandidates(), wad_candidates)
+          << "step " << s;
+    } else if (wad_from >= 0 && s > kCrushSteps && full_again < 0 && !detector.budgetRanOut()) {
+      full_again = s;
+    }
+  }
+  ASSERT_GE(wad_from, 0) << "the crushed cloth never became a wad";
+  EXPECT_LT(wad_from, kCrushSteps);
+  ASSERT_GE(full_again, 0) << "the hanging cloth kept a sixteenth of the bound";
+  EXPECT_EQ(detector.budgetFraction(), 1.0);
+  EXPECT_FALSE(detector.budgetRanOut());
 }
 
 }  // namespace

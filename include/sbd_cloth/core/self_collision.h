@@ -82,6 +82,16 @@ class SelfCollision {
   /// their triangles' are not resolved in that step, so that the cloth's own forces can pull it back
   /// (findTangles()).
   int piercingEdges() const { return piercing_edges_; }
+  /// True when the latest step ran out of its work bound (kPairTestsPerVertexSecond, kCandidatesPerVertex).
+  bool budgetRanOut() const { return exhausted_; }
+  /// Consecutive steps up to the latest that ran out of their work bound.
+  int stepsOverBudget() const { return steps_over_budget_; }
+  /// True while the cloth is a wad: kWadSteps consecutive steps ran out of the full work bound, and its steps
+  /// get kWadBudgetFraction of it (except a probe every kWadProbeInterval), until it comes apart.
+  bool inWad() const { return in_wad_; }
+  /// The latest step's work bound as a fraction of the full one: kWadBudgetFraction in a wad (1 in its
+  /// probes), 1 otherwise.
+  double budgetFraction() const { return budget_fraction_; }
   double thickness() const { return thickness_; }
 
  private:
@@ -123,6 +133,9 @@ class SelfCollision {
   };
 
   void buildRestFilter();
+  /// At each step's start: whether the cloth is a wad (kWadSteps), from the step before; sets the step's
+  /// budget_fraction_.
+  void updateWad(double dt);
   void buildHierarchy();
   void updateTilts();
   int buildNode(int begin, int end, const std::vector<Vec3>& centroids);
@@ -144,8 +157,9 @@ class SelfCollision {
   bool spendPairTest() {
     if (exhausted_) return false;
     const double n = static_cast<double>(rest_positions_.size());
-    if (static_cast<double>(++pair_tests_) > kPairTestsPerVertexSecond * last_step_ * n ||
-        static_cast<double>(vertex_triangle_.size() + edge_edge_.size()) > kCandidatesPerVertex * n) {
+    if (static_cast<double>(++pair_tests_) > budget_fraction_ * kPairTestsPerVertexSecond * last_step_ * n ||
+        static_cast<double>(vertex_triangle_.size() + edge_edge_.size()) >
+            budget_fraction_ * static_cast<double>(kCandidatesPerVertex) * n) {
       exhausted_ = true;
     }
     return !exhausted_;
@@ -240,13 +254,26 @@ class SelfCollision {
   static constexpr double kTornStretch = 3.0;
   /// The work bound of a step, per vertex of the cloth: pair tests (exact distance tests after the boxes and
   /// the rest filter) per simulated second, since a longer step predicts longer paths (so that the cost per
-  /// second of simulated time is bounded), and candidates kept per step. The fold at 60 Hz spends 34 tests per
-  /// vertex and step on average and 137 at most, the crumple at 30 Hz 67 and 461 at most (27,700 per second);
-  /// they keep 7-16 candidates per vertex on average and 49 at most. Beyond the bound a cloth crushed into a
-  /// wad or flung across the room keeps the candidates found so far for the rest of the step (each is solved
-  /// every substep). A back-off that gave the following steps less was tried and removed (docs/algorithm.md).
+  /// second of simulated time is bounded), and candidates kept per step. The fold at 60 Hz spends 34 tests
+  /// per vertex and step on average and 137 at most, the crumple at 30 Hz 67 and 461 at most (27,700 per
+  /// second); they keep 7-16 candidates per vertex on average and 49 at most. Beyond the bound a cloth
+  /// crushed into a wad or flung across the room keeps the candidates found so far for the rest of the step
+  /// (each is solved every substep). A back-off after every step over the bound failed the crumple's jerk
+  /// (docs/algorithm.md); the bound is cut only for a wad (kWadSteps).
   static constexpr double kPairTestsPerVertexSecond = 30000.0;
   static constexpr long kCandidatesPerVertex = 100;
+  /// A wad: a cloth that runs out of its work bound at this many consecutive steps (half a second at 30 Hz)
+  /// is crushed or torn into a heap that fills any bound (pins and grasps on jumping frames, the soak's
+  /// input), not jerked once: a grasp teleported by 10 m runs out for at most 10 steps in a row, the fold,
+  /// the crumple and the corner drops never. Its steps then get kWadBudgetFraction of the bound, until as
+  /// many in a row stay within that, or a probe (kWadProbeInterval) within the full bound: then the full
+  /// bound returns. The soak's 64 x 64 wad at 30 Hz spent 110-520 ms per step in self-collision (it kept the
+  /// kCandidatesPerVertex cap: 410,000 candidates, each solved at every substep); with a sixteenth, 11-14 ms.
+  static constexpr int kWadSteps = 15;
+  static constexpr double kWadBudgetFraction = 1.0 / 16.0;
+  /// In a wad, one step this often (s of simulated time) gets the full bound: a heap at rest that needs more
+  /// than the smaller bound, but not the full one, ends the wad at its first probe.
+  static constexpr double kWadProbeInterval = 3.0;
 
   std::vector<Triangle> triangles_;
   std::vector<Edge> edges_;
@@ -322,6 +349,12 @@ class SelfCollision {
   // then keep the candidates they have).
   long pair_tests_ = 0;
   bool exhausted_ = false;
+  int steps_over_budget_ = 0;      // consecutive steps that ran out, up to the latest
+  int steps_within_budget_ = 0;    // consecutive steps that did not
+  bool in_wad_ = false;            // the latest steps ran out of the full bound: kWadSteps
+  bool probing_ = false;           // the current step is a wad's probe with the full bound
+  double time_since_probe_ = 0.0;  // s, in a wad
+  double budget_fraction_ = 1.0;   // of the full work bound, for the current step
   int builds_ = 0;
 };
 
