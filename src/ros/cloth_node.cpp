@@ -1,3 +1,4 @@
+#include <sbd_cloth/core/self_collision.h>
 #include <sbd_cloth/ros/cloth_node.h>
 #include <sbd_cloth/ros/mesh_params.h>
 #include <sbd_cloth/ros/parameters.h>
@@ -22,6 +23,9 @@ constexpr double kRateWindow = 1.0;
 constexpr double kSelfCollisionShareToName = 0.5;
 /// Wall-clock seconds a service call waits for the tick that applies its command.
 constexpr double kServiceTimeout = 5.0;
+/// Messages of ~command the subscriber keeps before dropping the oldest: its callback only checks and queues
+/// (tf lookups never block), so this holds a burst of commands, not a backlog.
+constexpr uint32_t kCommandTopicQueue = 100;
 /// Obstacles follow their tf frames this far behind ROS time, s, so that tf interpolates between two
 /// broadcasts: a frame broadcast at 50 Hz (robot_state_publisher's default) sampled by 60 Hz ticks with the
 /// latest transform moves in jerks (one tick in six stands still), and friction turns those jerks into drift:
@@ -71,6 +75,7 @@ ClothNode::ClothNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
 ClothNode::~ClothNode() {
   pending_done_.notify_all();  // a service still waiting for a tick sees !ros::ok() and answers
   if (command_spinner_) command_spinner_->stop();
+  if (command_topic_spinner_) command_topic_spinner_->stop();
   {
     std::lock_guard<std::mutex> lock(marker_mutex_);
     marker_stop_ = true;
@@ -179,11 +184,15 @@ bool ClothNode::init() {
 
   ros::NodeHandle command_nh(private_nh_);
   command_nh.setCallbackQueue(&command_queue_);
-  command_sub_ = command_nh.subscribe("command", 10, &ClothNode::onCommandTopic, this);
   command_service_ = command_nh.advertiseService("command", &ClothNode::onCommandService, this);
   reset_service_ = command_nh.advertiseService("reset", &ClothNode::onResetService, this);
+  ros::NodeHandle command_topic_nh(private_nh_);
+  command_topic_nh.setCallbackQueue(&command_topic_queue_);
+  command_sub_ = command_topic_nh.subscribe("command", kCommandTopicQueue, &ClothNode::onCommandTopic, this);
   command_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &command_queue_);
   command_spinner_->start();
+  command_topic_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &command_topic_queue_);
+  command_topic_spinner_->start();
   return true;
 }
 
@@ -556,6 +565,25 @@ void ClothNode::markerLoop() {
   }
 }
 
+// A cloth crushed into a heap that fills self-collision's work bound step after step (grasps and pins pulling
+// it together) gets a sixteenth of the bound, so that the ticks keep the rate (SelfCollision::kWadSteps); its
+// layers may then pass through each other. Said once when it starts and once when it ends.
+void ClothNode::reportWad() {
+  const SelfCollision* detector = solver_->selfCollision();
+  const bool wad = detector != nullptr && solver_->options().self_collision.enabled && detector->inWad();
+  if (wad == reported_wad_) return;
+  reported_wad_ = wad;
+  if (wad) {
+    ROS_WARN(
+        "self-collision: the cloth is crushed into a heap that ran out of the work bound at %d steps in a "
+        "row; until it comes apart it gets a sixteenth of the bound, so that the ticks keep ~rate, and its "
+        "layers may pass through each other there",
+        detector->stepsOverBudget());
+  } else {
+    ROS_INFO("self-collision: the heap came apart; the full work bound is back");
+  }
+}
+
 void ClothNode::monitor(double tick_wall_time) {
   const double period = 1.0 / options_.rate_hz;
   if (tick_wall_time > period) {
@@ -567,6 +595,7 @@ void ClothNode::monitor(double tick_wall_time) {
   window_tick_time_ += tick_wall_time;
   window_self_collision_time_ += solver_->metrics().self_collision_time;
   status_self_collision_time_ += solver_->metrics().self_collision_time;
+  reportWad();
   sum_tick_wall_time_ += tick_wall_time;
   max_tick_wall_time_ = std::max(max_tick_wall_time_, tick_wall_time);
   const ros::WallTime wall_now = ros::WallTime::now();

@@ -28,6 +28,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -542,17 +543,28 @@ class SimTimeTest : public NodeTest {
   }
 
   void onSpin() override {
-    // ROS time = 100 s + half the wall time since SetUp.
+    // ROS time = 100 s + half the wall time since SetUp, less the time it was paused.
+    const ros::WallTime now = ros::WallTime::now();
     rosgraph_msgs::Clock clock;
     clock.clock =
-        ros::Time(kClockStart) + ros::Duration(kSpeed * (ros::WallTime::now() - wall_start_).toSec());
+        ros::Time(kClockStart) + ros::Duration(kSpeed * ((paused_ ? paused_at_ : now) - wall_start_).toSec());
     clock_pub_.publish(clock);
+  }
+
+  /// Stops ROS time (the node then makes no tick) or lets it run on from where it stopped.
+  void pauseClock(bool pause) {
+    const ros::WallTime now = ros::WallTime::now();
+    if (pause && !paused_) paused_at_ = now;
+    if (!pause && paused_) wall_start_ += now - paused_at_;
+    paused_ = pause;
   }
 
   static constexpr double kClockStart = 100.0;
   static constexpr double kSpeed = 0.5;
   ros::Publisher clock_pub_;
   ros::WallTime wall_start_;
+  bool paused_ = false;
+  ros::WallTime paused_at_;
 };
 
 TEST_F(SimTimeTest, TicksFollowRosTimeNotTheWallClock) {
@@ -571,6 +583,48 @@ TEST_F(SimTimeTest, TicksFollowRosTimeNotTheWallClock) {
   EXPECT_GT(first.header.stamp.toSec(), kClockStart);
   EXPECT_NEAR(last.real_time_factor, kSpeed, 0.15);
   EXPECT_NEAR(last.achieved_rate, kSpeed * rate_, 0.15 * rate_);
+}
+
+// A service call waits in its callback for the tick that applies it (here a paused clock makes it wait); the
+// commands on the ~command topic that arrive meanwhile must all be kept. When both shared one callback
+// thread, all but the newest 10 were dropped.
+TEST_F(SimTimeTest, TopicCommandsAreKeptWhileAServiceCallWaitsForATick) {
+  ros::Publisher publisher = nh_.advertise<ClothCommand>("/sbd_cloth/command", 100);
+  ASSERT_TRUE(waitFor([&] { return publisher.getNumSubscribers() > 0; }));
+  nextState();
+  pauseClock(true);
+  waitFor([] { return false; }, 0.3);  // the clock's last message reaches the node
+  sbd_cloth::Command::Response service_response;
+  bool service_called = false;
+  std::thread service_call([&] {
+    sbd_cloth::Command srv;
+    srv.request.command = byVertices(ClothCommand::PIN, {1});
+    service_called = ros::service::call("/sbd_cloth/command", srv);
+    service_response = srv.response;
+  });
+  waitFor([] { return false; }, 0.5);  // the node's service callback is waiting for a tick now
+  std::vector<int32_t> topic_pins;
+  for (int32_t v = 6; v < 30; ++v) {  // rates.yaml: 6 x 5 vertices, pins 0 and 5
+    topic_pins.push_back(v);
+    publisher.publish(byVertices(ClothCommand::PIN, {v}));
+  }
+  waitFor([] { return false; }, 0.5);
+  pauseClock(false);
+  const bool pinned_all = waitFor([&] {
+    if (states_.empty()) return false;
+    const std::vector<int32_t>& pinned = states_.back().pinned;
+    return std::all_of(topic_pins.begin(), topic_pins.end(), [&](int32_t v) { return contains(pinned, v); });
+  });
+  service_call.join();
+  EXPECT_TRUE(service_called);
+  EXPECT_TRUE(service_response.success) << service_response.message;
+  ASSERT_FALSE(states_.empty());
+  std::vector<int32_t> missing;
+  for (const int32_t v : topic_pins) {
+    if (!contains(states_.back().pinned, v)) missing.push_back(v);
+  }
+  EXPECT_TRUE(pinned_all) << missing.size() << " of the " << topic_pins.size()
+                          << " PIN commands sent on the topic while the service call waited were lost";
 }
 
 }  // namespace

@@ -100,6 +100,7 @@ class ClothNode {
   void onMarkerTimer(const ros::TimerEvent& event);
   /// Achieved rate, real-time factor, overrun and falling-behind warnings, the periodic status line.
   void monitor(double tick_wall_time);
+  void reportWad();
 
   ros::NodeHandle nh_;
   ros::NodeHandle private_nh_;
@@ -151,6 +152,7 @@ class ClothNode {
   double window_self_collision_time_ = 0.0;  // of which the solver's self-collision, s
   int status_ticks_ = 0;
   double max_tick_wall_time_ = 0.0;
+  bool reported_wad_ = false;  // the last self-collision wad state logged (reportWad())
   double sum_tick_wall_time_ = 0.0;
   double status_self_collision_time_ = 0.0;  // the solver's self-collision within sum_tick_wall_time_, s
   std::atomic<int> marker_publishes_{0};  // counted by the marker thread, read and reset by the status line
@@ -175,12 +177,16 @@ class ClothNode {
   bool marker_stop_ = false;
   std::thread marker_thread_;
 
-  // Declared last: destroyed (stopped) first, before anything its callbacks use.
-  ros::CallbackQueue command_queue_;
+  // Declared last: destroyed (stopped) first, before anything their callbacks use. The services wait for a
+  // tick in their callbacks, so the topic has its own queue and thread: sharing one, the topic's messages
+  // piled up behind each waiting service call and the oldest were dropped.
+  ros::CallbackQueue command_queue_;        // the services
+  ros::CallbackQueue command_topic_queue_;  // the ~command topic
   ros::Subscriber command_sub_;
   ros::ServiceServer command_service_;
   ros::ServiceServer reset_service_;
   std::unique_ptr<ros::AsyncSpinner> command_spinner_;
+  std::unique_ptr<ros::AsyncSpinner> command_topic_spinner_;
 };
 
 }  // namespace sbd_cloth
