@@ -667,8 +667,8 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
 }
 
 // A wad (kWadSteps): kWadSteps consecutive steps over the full bound start it, as many within its smaller
-// bound end it, and so does a probe, a step with the full bound every kWadProbeInterval seconds, that stays
-// within it (a heap at rest can need more than the smaller bound but less than the full one).
+// bound end it, and so does a probe, a step with kWadProbeFraction of the bound every kWadProbeInterval
+// seconds, that stays within that (a heap hanging from a grasp again can need more than the wad's bound).
 void SelfCollision::updateWad(double dt) {
   steps_over_budget_ = exhausted_ ? steps_over_budget_ + 1 : 0;
   steps_within_budget_ = exhausted_ ? 0 : steps_within_budget_ + 1;
@@ -686,7 +686,20 @@ void SelfCollision::updateWad(double dt) {
       time_since_probe_ = 0.0;
     }
   }
-  budget_fraction_ = in_wad_ && !probing_ ? kWadBudgetFraction : 1.0;
+  budget_fraction_ = !in_wad_ ? 1.0 : probing_ ? kWadProbeFraction : kWadBudgetFraction;
+}
+
+// A probe that ran out of its bound has told what it was for (the wad still needs more); solving its
+// candidates at every substep would cost the tick it is in several times a wad's step, so it keeps the wad's
+// share of them, each list in proportion.
+void SelfCollision::keepWadShare() {
+  const double share = kWadBudgetFraction * static_cast<double>(kCandidatesPerVertex) *
+                       static_cast<double>(rest_positions_.size());
+  const double total = static_cast<double>(vertex_triangle_.size() + edge_edge_.size());
+  if (!(total > share)) return;
+  const auto vertex_triangle = static_cast<std::size_t>(share * vertex_triangle_.size() / total);
+  vertex_triangle_.resize(vertex_triangle);
+  edge_edge_.resize(std::min(edge_edge_.size(), static_cast<std::size_t>(share) - vertex_triangle));
 }
 
 // Untangling, after Baraff, Witkin and Kass 2003 ("Untangling cloth", SIGGRAPH): a cloth that got through
@@ -1201,6 +1214,7 @@ int SelfCollision::solve(std::vector<Vec3>* positions, const std::vector<Vec3>& 
                          const std::vector<double>& inverse_masses, double friction, double h, int substep,
                          int substeps) {
   std::vector<Vec3>& x = *positions;
+  if (probing_ && exhausted_) keepWadShare();
   const double substep_start = step_start_ + substep * h;
   // The horizon of the last build ends at this substep's start (a short one: horizonLength()).
   const bool expired = substep_start + 0.5 * h >= horizon_end_;

@@ -300,9 +300,10 @@ TEST(SelfCollisionBroadPhase, HorizonShrinksToTheSubstepsTheVelocitySpreadAllows
 // A wad: a 24 x 24 cloth hanging from two corners, whose four grasps (3 x 3 patches) pull it together and
 // jerk it about for 2.5 s, runs out of the work bound at every step (100 candidates per vertex). After 15
 // such steps in a row it gets a sixteenth of the bound, and nothing in it is thrown away (the held levers,
-// AHeldLeverMovesItsFreeEndAtMostFourCorrections). Then one grasp lifts it and the others let go: the cloth
-// hangs and comes apart, and the full bound returns at the next probe (3 s of simulated time apart).
-TEST(SelfCollisionBudget, AWadGetsASixteenthOfTheBoundUntilItHangsFree) {
+// AHeldLeverMovesItsFreeEndAtMostFourCorrections). Then two grasps lift it and spread it apart while the
+// others let go: the cloth hangs and comes apart, and the full bound returns at a probe (every 3 s of
+// simulated time, with a quarter of the bound).
+TEST(SelfCollisionBudget, AWadGetsASixteenthOfTheBoundUntilItHangsApart) {
   constexpr int kN = 24;
   GridSpec grid;
   grid.width = grid.height = 1.0;
@@ -323,45 +324,54 @@ TEST(SelfCollisionBudget, AWadGetsASixteenthOfTheBoundUntilItHangsFree) {
     grasps.push_back(solver.addKinematicGroup(patch, Isometry3::Identity()));
   }
   const double dt = 1.0 / 30.0;
-  constexpr int kCrushSteps = 75, kSteps = 225;
+  constexpr int kCrushSteps = 75, kSteps = 240;
   const std::size_t wad_candidates = mesh.positions.size() * 100 / 16 + 1;
   const SelfCollision& detector = *solver.selfCollision();
-  int wad_from = -1, full_again = -1;
+  int wad_from = -1, full_again = -1, probes = 0;
   for (int s = 0; s < kSteps; ++s) {
     const double t = s * dt;
     if (s == kCrushSteps) {
-      for (std::size_t g = 1; g < grasps.size(); ++g) solver.removeKinematicGroup(grasps[g]);
+      for (std::size_t g = 2; g < grasps.size(); ++g) solver.removeKinematicGroup(grasps[g]);
       solver.unpin(0);
       solver.unpin(kN - 1);
     }
-    for (std::size_t g = 0; g < (s < kCrushSteps ? grasps.size() : 1); ++g) {
+    for (std::size_t g = 0; g < (s < kCrushSteps ? grasps.size() : 2); ++g) {
       const Vec3 rest = mesh.positions[anchors[g]];
-      // To a common point 0.8 m up within 0.5 s, jerked about it by 15 cm out of phase; then lifted 1 m.
-      const double k = std::min(1.0, t / 0.5);
+      // To a common point 0.8 m up within 0.5 s, jerked about it by 15 cm out of phase; then two of them
+      // lifted 1 m and 0.5 m apart (as far as their rest distance) within 1 s.
+      const double k = std::min(1.0, t / 0.5), lift = std::min(1.0, (s - kCrushSteps) * dt);
       const Vec3 jerk(std::sin(7.0 * t + 1.7 * g), std::sin(5.3 * t + 2.9 * g), std::sin(6.1 * t + 0.7 * g));
       Isometry3 pose = Isometry3::Identity();
       pose.translation() = s < kCrushSteps ? Vec3(k * (Vec3(0, 0, 0.8) + 0.15 * jerk - rest))
-                                           : Vec3(0, 0, 0.8 + std::min(1.0, (s - kCrushSteps) * dt)) - rest;
+                                           : Vec3(Vec3((g == 0 ? -0.25 : 0.25) * lift, 0, 0.8 + lift) - rest);
       solver.setGroupTarget(grasps[g], pose);
     }
     solver.step(dt);
     for (const Vec3& x : solver.positions()) ASSERT_LT(x.norm(), 5.0) << "step " << s;
-    if (detector.budgetFraction() < 1.0) {
+    const std::size_t candidates = detector.vertexTriangleCandidates() + detector.edgeEdgeCandidates();
+    if (detector.inWad()) {
       if (wad_from < 0) {
         wad_from = s;
         EXPECT_GE(detector.stepsOverBudget(), 15) << "a wad after fewer steps over the bound than 15";
       }
-      EXPECT_DOUBLE_EQ(detector.budgetFraction(), 1.0 / 16.0);
-      EXPECT_LE(detector.vertexTriangleCandidates() + detector.edgeEdgeCandidates(), wad_candidates)
-          << "step " << s;
-    } else if (wad_from >= 0 && s > kCrushSteps && full_again < 0 && !detector.budgetRanOut()) {
-      full_again = s;
+      if (detector.budgetFraction() == 1.0 / 16.0) {
+        EXPECT_LE(candidates, wad_candidates) << "step " << s;
+      } else {  // a probe: a quarter of the bound, and only the wad's share kept when it ran out
+        EXPECT_DOUBLE_EQ(detector.budgetFraction(), 0.25) << "step " << s;
+        EXPECT_LE(candidates, detector.budgetRanOut() ? wad_candidates : 4 * wad_candidates) << "step " << s;
+        ++probes;
+      }
+    } else {
+      EXPECT_EQ(detector.budgetFraction(), 1.0);
+      if (wad_from >= 0 && full_again < 0) full_again = s;
     }
   }
   ASSERT_GE(wad_from, 0) << "the crushed cloth never became a wad";
   EXPECT_LT(wad_from, kCrushSteps);
   ASSERT_GE(full_again, 0) << "the hanging cloth kept a sixteenth of the bound";
-  EXPECT_EQ(detector.budgetFraction(), 1.0);
+  EXPECT_GT(full_again, kCrushSteps);
+  EXPECT_GE(probes, 1);
+  EXPECT_FALSE(detector.inWad());
   EXPECT_FALSE(detector.budgetRanOut());
 }
 

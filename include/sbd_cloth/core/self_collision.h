@@ -87,10 +87,11 @@ class SelfCollision {
   /// Consecutive steps up to the latest that ran out of their work bound.
   int stepsOverBudget() const { return steps_over_budget_; }
   /// True while the cloth is a wad: kWadSteps consecutive steps ran out of the full work bound, and its steps
-  /// get kWadBudgetFraction of it (except a probe every kWadProbeInterval), until it comes apart.
+  /// get kWadBudgetFraction of it (a probe every kWadProbeInterval gets kWadProbeFraction), until it comes
+  /// apart.
   bool inWad() const { return in_wad_; }
-  /// The latest step's work bound as a fraction of the full one: kWadBudgetFraction in a wad (1 in its
-  /// probes), 1 otherwise.
+  /// The latest step's work bound as a fraction of the full one: kWadBudgetFraction in a wad
+  /// (kWadProbeFraction in its probes), 1 otherwise.
   double budgetFraction() const { return budget_fraction_; }
   double thickness() const { return thickness_; }
 
@@ -136,6 +137,8 @@ class SelfCollision {
   /// At each step's start: whether the cloth is a wad (kWadSteps), from the step before; sets the step's
   /// budget_fraction_.
   void updateWad(double dt);
+  /// A wad's probe that ran out: keeps kWadBudgetFraction of the candidates' cap.
+  void keepWadShare();
   void buildHierarchy();
   void updateTilts();
   int buildNode(int begin, int end, const std::vector<Vec3>& centroids);
@@ -266,14 +269,18 @@ class SelfCollision {
   /// is crushed or torn into a heap that fills any bound (pins and grasps on jumping frames, the soak's
   /// input), not jerked once: a grasp teleported by 10 m runs out for at most 10 steps in a row, the fold,
   /// the crumple and the corner drops never. Its steps then get kWadBudgetFraction of the bound, until as
-  /// many in a row stay within that, or a probe (kWadProbeInterval) within the full bound: then the full
+  /// many in a row stay within that, or a probe (kWadProbeInterval) within its own bound: then the full
   /// bound returns. The soak's 64 x 64 wad at 30 Hz spent 110-520 ms per step in self-collision (it kept the
   /// kCandidatesPerVertex cap: 410,000 candidates, each solved at every substep); with a sixteenth, 11-14 ms.
   static constexpr int kWadSteps = 15;
   static constexpr double kWadBudgetFraction = 1.0 / 16.0;
-  /// In a wad, one step this often (s of simulated time) gets the full bound: a heap at rest that needs more
-  /// than the smaller bound, but not the full one, ends the wad at its first probe.
+  /// In a wad, one step this often (s of simulated time) is a probe with kWadProbeFraction of the bound: a
+  /// cloth that needs that little again (one that hangs from a grasp after the heap, not a heap at rest) ends
+  /// the wad. With the full bound a probe cost a 64 x 64 heap's tick 120-180 ms (its search alone), a quarter
+  /// of the tick's period at 30 Hz lost every 3 s; with a quarter, 52-66 ms (25-38 ms of self-collision). A
+  /// probe that runs out keeps only the wad's share of its candidates (keepWadShare()).
   static constexpr double kWadProbeInterval = 3.0;
+  static constexpr double kWadProbeFraction = 0.25;
 
   std::vector<Triangle> triangles_;
   std::vector<Edge> edges_;
