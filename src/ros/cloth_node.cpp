@@ -566,8 +566,8 @@ void ClothNode::markerLoop() {
 }
 
 // A cloth crushed into a heap that fills self-collision's work bound step after step (grasps and pins pulling
-// it together) gets a sixteenth of the bound, so that the ticks keep the rate (SelfCollision::kWadSteps); its
-// layers may then pass through each other. Said once when it starts and once when it ends.
+// it together) gets a thirty-second of the bound, so that the ticks keep the rate (SelfCollision::kWadSteps);
+// its layers may then pass through each other. Said once when it starts and once when it ends.
 void ClothNode::reportWad() {
   const SelfCollision* detector = solver_->selfCollision();
   const bool wad = detector != nullptr && solver_->options().self_collision.enabled && detector->inWad();
@@ -576,7 +576,8 @@ void ClothNode::reportWad() {
   if (wad) {
     ROS_WARN(
         "self-collision: the cloth is crushed into a heap that ran out of the work bound at %d steps in a "
-        "row; until it comes apart it gets a sixteenth of the bound, so that the ticks keep ~rate, and its "
+        "row; until it comes apart it gets a thirty-second of the bound, so that the ticks keep ~rate, and "
+        "its "
         "layers may pass through each other there",
         detector->stepsOverBudget());
   } else {

@@ -299,11 +299,11 @@ TEST(SelfCollisionBroadPhase, HorizonShrinksToTheSubstepsTheVelocitySpreadAllows
 
 // A wad: a 24 x 24 cloth hanging from two corners, whose four grasps (3 x 3 patches) pull it together and
 // jerk it about for 2.5 s, runs out of the work bound at every step (100 candidates per vertex). After 15
-// such steps in a row it gets a sixteenth of the bound, and nothing in it is thrown away (the held levers,
-// AHeldLeverMovesItsFreeEndAtMostFourCorrections). Then two grasps lift it and spread it apart while the
-// others let go: the cloth hangs and comes apart, and the full bound returns at a probe (every 3 s of
-// simulated time, with a quarter of the bound).
-TEST(SelfCollisionBudget, AWadGetsASixteenthOfTheBoundUntilItHangsApart) {
+// such steps in a row it gets a thirty-second of the bound, and nothing in it is thrown away (the held
+// levers, AHeldLeverMovesItsFreeEndAtMostFourCorrections). Then two grasps lift it and spread it apart while
+// the others let go: the cloth hangs and comes apart, and the full bound returns at a probe (every 3 s of
+// simulated time, with an eighth of the bound).
+TEST(SelfCollisionBudget, AWadGetsAThirtySecondOfTheBoundUntilItHangsApart) {
   constexpr int kN = 24;
   GridSpec grid;
   grid.width = grid.height = 1.0;
@@ -324,8 +324,8 @@ TEST(SelfCollisionBudget, AWadGetsASixteenthOfTheBoundUntilItHangsApart) {
     grasps.push_back(solver.addKinematicGroup(patch, Isometry3::Identity()));
   }
   const double dt = 1.0 / 30.0;
-  constexpr int kCrushSteps = 75, kSteps = 240;
-  const std::size_t wad_candidates = mesh.positions.size() * 100 / 16 + 1;
+  constexpr int kCrushSteps = 75, kSteps = 330;
+  const std::size_t wad_candidates = mesh.positions.size() * 100 / 32 + 1;
   const SelfCollision& detector = *solver.selfCollision();
   int wad_from = -1, full_again = -1, probes = 0;
   for (int s = 0; s < kSteps; ++s) {
@@ -354,10 +354,10 @@ TEST(SelfCollisionBudget, AWadGetsASixteenthOfTheBoundUntilItHangsApart) {
         wad_from = s;
         EXPECT_GE(detector.stepsOverBudget(), 15) << "a wad after fewer steps over the bound than 15";
       }
-      if (detector.budgetFraction() == 1.0 / 16.0) {
+      if (detector.budgetFraction() == 1.0 / 32.0) {
         EXPECT_LE(candidates, wad_candidates) << "step " << s;
-      } else {  // a probe: a quarter of the bound, and only the wad's share kept when it ran out
-        EXPECT_DOUBLE_EQ(detector.budgetFraction(), 0.25) << "step " << s;
+      } else {  // a probe: an eighth of the bound, and only the wad's share kept when it ran out
+        EXPECT_DOUBLE_EQ(detector.budgetFraction(), 0.125) << "step " << s;
         EXPECT_LE(candidates, detector.budgetRanOut() ? wad_candidates : 4 * wad_candidates) << "step " << s;
         ++probes;
       }
@@ -368,7 +368,7 @@ TEST(SelfCollisionBudget, AWadGetsASixteenthOfTheBoundUntilItHangsApart) {
   }
   ASSERT_GE(wad_from, 0) << "the crushed cloth never became a wad";
   EXPECT_LT(wad_from, kCrushSteps);
-  ASSERT_GE(full_again, 0) << "the hanging cloth kept a sixteenth of the bound";
+  ASSERT_GE(full_again, 0) << "the hanging cloth kept a thirty-second of the bound";
   EXPECT_GT(full_again, kCrushSteps);
   EXPECT_GE(probes, 1);
   EXPECT_FALSE(detector.inWad());

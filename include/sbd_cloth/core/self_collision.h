@@ -271,16 +271,18 @@ class SelfCollision {
   /// the crumple and the corner drops never. Its steps then get kWadBudgetFraction of the bound, until as
   /// many in a row stay within that, or a probe (kWadProbeInterval) within its own bound: then the full
   /// bound returns. The soak's 64 x 64 wad at 30 Hz spent 110-520 ms per step in self-collision (it kept the
-  /// kCandidatesPerVertex cap: 410,000 candidates, each solved at every substep); with a sixteenth, 11-14 ms.
+  /// kCandidatesPerVertex cap: 409,600 candidates, each solved at every substep); with a thirty-second 7-8
+  /// ms. A sixteenth (11-14 ms) left the node's ticks at 24-28 ms of the 33 ms period, and one 1 s window of
+  /// the soak at 28.2 Hz.
   static constexpr int kWadSteps = 15;
-  static constexpr double kWadBudgetFraction = 1.0 / 16.0;
+  static constexpr double kWadBudgetFraction = 1.0 / 32.0;
   /// In a wad, one step this often (s of simulated time) is a probe with kWadProbeFraction of the bound: a
-  /// cloth that needs that little again (one that hangs from a grasp after the heap, not a heap at rest) ends
-  /// the wad. With the full bound a probe cost a 64 x 64 heap's tick 120-180 ms (its search alone), a quarter
-  /// of the tick's period at 30 Hz lost every 3 s; with a quarter, 52-66 ms (25-38 ms of self-collision). A
-  /// probe that runs out keeps only the wad's share of its candidates (keepWadShare()).
+  /// cloth that needs that little again (one spread out again from the heap, not a heap at rest) ends the
+  /// wad. A probe's tick must stay under two periods, beyond which roscpp's timer drops ticks: with the full
+  /// bound a probe cost a 64 x 64 heap's tick 118-183 ms (its search alone), with a quarter 52-66 ms, with an
+  /// eighth 39-50 ms. A probe that runs out keeps only the wad's share of its candidates (keepWadShare()).
   static constexpr double kWadProbeInterval = 3.0;
-  static constexpr double kWadProbeFraction = 0.25;
+  static constexpr double kWadProbeFraction = 0.125;
 
   std::vector<Triangle> triangles_;
   std::vector<Edge> edges_;

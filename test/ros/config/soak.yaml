@@ -14,8 +14,8 @@ mesh:
   plane: xz
 # Self-collision is on, as the node's default: soak.py's random grasps on jumping frames crush and tear the cloth
 # into a heap that runs out of self-collision's work bound at every step. After 15 such steps the heap gets a
-# sixteenth of the bound (docs/algorithm.md, "Self-collision", "A bounded cost"), and the ticks (22-25 ms of the
-# 33 ms period here) keep the rate; before, the node ran at 5.7 Hz of 30 with it (docs/results.md,
+# thirty-second of the bound (docs/algorithm.md, "Self-collision", "A bounded cost"), and the ticks (19-26 ms of
+# the 33 ms period here) keep the rate; before, the node ran at 5.7 Hz of 30 with it (docs/results.md,
 # "self_collision").
 obstacles:
   - {type: plane, point: [0.0, 0.0, 0.0], normal: [0.0, 0.0, 1.0], friction: 0.5}
