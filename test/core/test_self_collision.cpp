@@ -297,13 +297,61 @@ TEST(SelfCollisionBroadPhase, HorizonShrinksToTheSubstepsTheVelocitySpreadAllows
   EXPECT_EQ(broadPhaseBuildsInOneStep(3.0), 3);  // 2 would do, but a horizon is at least 4 of the 10
 }
 
-// A wad: a 24 x 24 cloth hanging from two corners, whose four grasps (3 x 3 patches) pull it together and
-// jerk it about for 2.5 s, runs out of the work bound at every step (100 candidates per vertex). After 15
-// such steps in a row it gets a thirty-second of the bound, and nothing in it is thrown away (the held
-// levers, AHeldLeverMovesItsFreeEndAtMostFourCorrections). Then two grasps lift it and spread it apart while
-// the others let go: the cloth hangs and comes apart, and the full bound returns at a probe (every 3 s of
-// simulated time, with an eighth of the bound).
-TEST(SelfCollisionBudget, AWadGetsAThirtySecondOfTheBoundUntilItHangsApart) {
+// The wad's states, on positions set by the test (so the steps are exact on every compiler): a 16 x 16 sheet
+// whose vertices all lie in a 1 cm ball runs out of the work bound at every step, so from its 16th step
+// (after 15 steps over the bound) it is a wad with a thirty-second of the bound, and a probe with an eighth 3
+// s of simulated time later (step 104 at 30 Hz) runs out too. Laid flat again (no candidates), it stays
+// within the wad's bound, and after 15 such steps the full bound is back.
+TEST(SelfCollisionBudget, AHeapIsAWadFromItsSixteenthStepOverTheBoundUntilFifteenStepsWithin) {
+  GridSpec grid;
+  grid.nx = grid.ny = 16;
+  const ClothMesh mesh = makeGridMesh(grid);
+  const MeshTopology topology(mesh);
+  const std::size_t n = mesh.positions.size();
+  const double thickness = 0.02, dt = 1.0 / 30.0, h = dt / 10.0;
+  SelfCollision detector(mesh.triangles, topology, mesh.positions, thickness);
+  std::vector<Vec3> heap(n);
+  std::uint32_t state = 12345;  // a fixed LCG: the same heap on every standard library
+  auto next = [&state] {
+    state = state * 1664525u + 1013904223u;
+    return (state >> 8) * (1.0 / 16777216.0) - 0.5;
+  };
+  for (Vec3& x : heap) x = Vec3(0.5, 0.5, 0.5) + 0.01 * Vec3(next(), next(), next());
+  const std::vector<Vec3> velocities(n, Vec3::Zero());
+  const std::vector<double> inverse_masses(n, 1.0);
+  const std::size_t wad_candidates = n * 100 / 32 + 1, probe_candidates = n * 100 / 8 + 1;
+  constexpr int kHeapSteps = 120, kSteps = 150;
+  for (int s = 0; s < kSteps; ++s) {
+    std::vector<Vec3> x = s < kHeapSteps ? heap : mesh.positions;
+    detector.beginStep(x, velocities, inverse_masses, Vec3::Zero(), dt, thickness, 10);
+    for (int substep = 0; substep < 10; ++substep) {
+      const std::vector<Vec3> previous = x;
+      detector.solve(&x, previous, inverse_masses, 0.0, h, substep, 10);
+    }
+    const bool wad = (s >= 15 && s < kHeapSteps + 15);
+    ASSERT_EQ(detector.inWad(), wad) << "step " << s;
+    EXPECT_EQ(detector.budgetRanOut(), s < kHeapSteps) << "step " << s;
+    const std::size_t candidates = detector.vertexTriangleCandidates() + detector.edgeEdgeCandidates();
+    if (!wad) {
+      EXPECT_EQ(detector.budgetFraction(), 1.0) << "step " << s;
+    } else if (s == 104) {  // the probe, which ran out: the wad's share of its candidates kept
+      EXPECT_EQ(detector.budgetFraction(), 1.0 / 8.0);
+      EXPECT_LE(candidates, wad_candidates);
+    } else {
+      EXPECT_EQ(detector.budgetFraction(), 1.0 / 32.0) << "step " << s;
+      EXPECT_LE(candidates, wad_candidates) << "step " << s;
+    }
+    if (s == 14) {
+      EXPECT_GT(candidates, probe_candidates) << "the heap does not fill the full bound";
+    }
+  }
+}
+
+// A wad in the solver: a 24 x 24 cloth hanging from two corners, whose four grasps (3 x 3 patches) pull it
+// together and jerk it about, runs out of the work bound at every step (100 candidates per vertex). After 15
+// such steps in a row it gets a thirty-second of the bound (an eighth in a probe every 3 s), and nothing in
+// it is thrown away (the held levers, AHeldLeverMovesItsFreeEndAtMostFourCorrections).
+TEST(SelfCollisionBudget, AClothCrushedByGraspsBecomesAWadWithAThirtySecondOfTheBound) {
   constexpr int kN = 24;
   GridSpec grid;
   grid.width = grid.height = 1.0;
@@ -324,55 +372,44 @@ TEST(SelfCollisionBudget, AWadGetsAThirtySecondOfTheBoundUntilItHangsApart) {
     grasps.push_back(solver.addKinematicGroup(patch, Isometry3::Identity()));
   }
   const double dt = 1.0 / 30.0;
-  constexpr int kCrushSteps = 75, kSteps = 330;
+  constexpr int kSteps = 135;
   const std::size_t wad_candidates = mesh.positions.size() * 100 / 32 + 1;
+  const std::size_t probe_candidates = mesh.positions.size() * 100 / 8 + 1;
   const SelfCollision& detector = *solver.selfCollision();
-  int wad_from = -1, full_again = -1, probes = 0;
+  int wad_from = -1, probes = 0;
   for (int s = 0; s < kSteps; ++s) {
     const double t = s * dt;
-    if (s == kCrushSteps) {
-      for (std::size_t g = 2; g < grasps.size(); ++g) solver.removeKinematicGroup(grasps[g]);
-      solver.unpin(0);
-      solver.unpin(kN - 1);
-    }
-    for (std::size_t g = 0; g < (s < kCrushSteps ? grasps.size() : 2); ++g) {
+    for (std::size_t g = 0; g < grasps.size(); ++g) {
+      // To a common point 0.8 m up within 0.5 s, jerked about it by 15 cm out of phase.
       const Vec3 rest = mesh.positions[anchors[g]];
-      // To a common point 0.8 m up within 0.5 s, jerked about it by 15 cm out of phase; then two of them
-      // lifted 1 m and 0.5 m apart (as far as their rest distance) within 1 s.
-      const double k = std::min(1.0, t / 0.5), lift = std::min(1.0, (s - kCrushSteps) * dt);
+      const double k = std::min(1.0, t / 0.5);
       const Vec3 jerk(std::sin(7.0 * t + 1.7 * g), std::sin(5.3 * t + 2.9 * g), std::sin(6.1 * t + 0.7 * g));
       Isometry3 pose = Isometry3::Identity();
-      pose.translation() = s < kCrushSteps ? Vec3(k * (Vec3(0, 0, 0.8) + 0.15 * jerk - rest))
-                                           : Vec3(Vec3((g == 0 ? -0.25 : 0.25) * lift, 0, 0.8 + lift) - rest);
+      pose.translation() = k * (Vec3(0, 0, 0.8) + 0.15 * jerk - rest);
       solver.setGroupTarget(grasps[g], pose);
     }
     solver.step(dt);
     for (const Vec3& x : solver.positions()) ASSERT_LT(x.norm(), 5.0) << "step " << s;
+    if (!detector.inWad()) {
+      EXPECT_LT(wad_from, 0) << "step " << s << ": the crushed cloth stopped being a wad";
+      continue;
+    }
+    if (wad_from < 0) {
+      wad_from = s;
+      EXPECT_GE(detector.stepsOverBudget(), 15) << "a wad after fewer steps over the bound than 15";
+    }
     const std::size_t candidates = detector.vertexTriangleCandidates() + detector.edgeEdgeCandidates();
-    if (detector.inWad()) {
-      if (wad_from < 0) {
-        wad_from = s;
-        EXPECT_GE(detector.stepsOverBudget(), 15) << "a wad after fewer steps over the bound than 15";
-      }
-      if (detector.budgetFraction() == 1.0 / 32.0) {
-        EXPECT_LE(candidates, wad_candidates) << "step " << s;
-      } else {  // a probe: an eighth of the bound, and only the wad's share kept when it ran out
-        EXPECT_DOUBLE_EQ(detector.budgetFraction(), 0.125) << "step " << s;
-        EXPECT_LE(candidates, detector.budgetRanOut() ? wad_candidates : 4 * wad_candidates) << "step " << s;
-        ++probes;
-      }
-    } else {
-      EXPECT_EQ(detector.budgetFraction(), 1.0);
-      if (wad_from >= 0 && full_again < 0) full_again = s;
+    if (detector.budgetFraction() == 1.0 / 32.0) {
+      EXPECT_LE(candidates, wad_candidates) << "step " << s;
+    } else {  // a probe: an eighth of the bound, and only the wad's share kept when it ran out
+      EXPECT_EQ(detector.budgetFraction(), 1.0 / 8.0) << "step " << s;
+      EXPECT_LE(candidates, detector.budgetRanOut() ? wad_candidates : probe_candidates) << "step " << s;
+      ++probes;
     }
   }
   ASSERT_GE(wad_from, 0) << "the crushed cloth never became a wad";
-  EXPECT_LT(wad_from, kCrushSteps);
-  ASSERT_GE(full_again, 0) << "the hanging cloth kept a thirty-second of the bound";
-  EXPECT_GT(full_again, kCrushSteps);
-  EXPECT_GE(probes, 1);
-  EXPECT_FALSE(detector.inWad());
-  EXPECT_FALSE(detector.budgetRanOut());
+  EXPECT_LT(wad_from, 45);
+  EXPECT_EQ(probes, 1);
 }
 
 }  // namespace
