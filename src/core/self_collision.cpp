@@ -668,7 +668,8 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
 
 // A wad (kWadSteps): kWadSteps consecutive steps over the full bound start it, as many within its smaller
 // bound end it, and so does a probe, a step with kWadProbeFraction of the bound every kWadProbeInterval
-// seconds, that stays within that (a heap hanging from a grasp again can need more than the wad's bound).
+// seconds, that stays within that (a cloth spread out again from the heap can need more than the wad's
+// bound).
 void SelfCollision::updateWad(double dt) {
   steps_over_budget_ = exhausted_ ? steps_over_budget_ + 1 : 0;
   steps_within_budget_ = exhausted_ ? 0 : steps_within_budget_ + 1;

@@ -361,7 +361,7 @@ class SelfCollision {
   int steps_over_budget_ = 0;      // consecutive steps that ran out, up to the latest
   int steps_within_budget_ = 0;    // consecutive steps that did not
   bool in_wad_ = false;            // the latest steps ran out of the full bound: kWadSteps
-  bool probing_ = false;           // the current step is a wad's probe with the full bound
+  bool probing_ = false;           // the current step is a wad's probe (kWadProbeFraction)
   double time_since_probe_ = 0.0;  // s, in a wad
   double budget_fraction_ = 1.0;   // of the full work bound, for the current step
   int builds_ = 0;
