@@ -687,7 +687,6 @@ void SelfCollision::updateWad(double dt) {
       time_since_probe_ = 0.0;
     }
   }
-  budget_fraction_ = !in_wad_ ? 1.0 : probing_ ? kWadProbeFraction : kWadBudgetFraction;
 }
 
 // A probe that ran out of its bound has told what it was for (the wad still needs more); solving its

@@ -577,8 +577,7 @@ void ClothNode::reportWad() {
     ROS_WARN(
         "self-collision: the cloth is crushed into a heap that ran out of the work bound at %d steps in a "
         "row; until it comes apart it gets a thirty-second of the bound, so that the ticks keep ~rate, and "
-        "its "
-        "layers may pass through each other there",
+        "its layers may pass through each other there",
         detector->stepsOverBudget());
   } else {
     ROS_INFO("self-collision: the heap came apart; the full work bound is back");

@@ -92,7 +92,7 @@ class SelfCollision {
   bool inWad() const { return in_wad_; }
   /// The latest step's work bound as a fraction of the full one: kWadBudgetFraction in a wad
   /// (kWadProbeFraction in its probes), 1 otherwise.
-  double budgetFraction() const { return budget_fraction_; }
+  double budgetFraction() const { return !in_wad_ ? 1.0 : probing_ ? kWadProbeFraction : kWadBudgetFraction; }
   double thickness() const { return thickness_; }
 
  private:
@@ -134,8 +134,7 @@ class SelfCollision {
   };
 
   void buildRestFilter();
-  /// At each step's start: whether the cloth is a wad (kWadSteps), from the step before; sets the step's
-  /// budget_fraction_.
+  /// At each step's start: whether the cloth is a wad (kWadSteps) and the step a probe, from the step before.
   void updateWad(double dt);
   /// A wad's probe that ran out: keeps kWadBudgetFraction of the candidates' cap.
   void keepWadShare();
@@ -160,9 +159,10 @@ class SelfCollision {
   bool spendPairTest() {
     if (exhausted_) return false;
     const double n = static_cast<double>(rest_positions_.size());
-    if (static_cast<double>(++pair_tests_) > budget_fraction_ * kPairTestsPerVertexSecond * last_step_ * n ||
+    const double fraction = budgetFraction();
+    if (static_cast<double>(++pair_tests_) > fraction * kPairTestsPerVertexSecond * last_step_ * n ||
         static_cast<double>(vertex_triangle_.size() + edge_edge_.size()) >
-            budget_fraction_ * static_cast<double>(kCandidatesPerVertex) * n) {
+            fraction * static_cast<double>(kCandidatesPerVertex) * n) {
       exhausted_ = true;
     }
     return !exhausted_;
@@ -363,7 +363,6 @@ class SelfCollision {
   bool in_wad_ = false;            // the latest steps ran out of the full bound: kWadSteps
   bool probing_ = false;           // the current step is a wad's probe (kWadProbeFraction)
   double time_since_probe_ = 0.0;  // s, in a wad
-  double budget_fraction_ = 1.0;   // of the full work bound, for the current step
   int builds_ = 0;
 };
 
