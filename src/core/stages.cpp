@@ -3,6 +3,7 @@
 #include <sbd_cloth/core/bending_kernels.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <cstdlib>
@@ -81,22 +82,29 @@ SBD_CLOTH_CLONES void solveSpringBatches(const SpringBatch* batches, std::size_t
   }
 }
 
-/// Greedy colouring of items with two or three vertices each: an item takes the lowest colour that no item
-/// before it at one of its vertices has. Returns the colour per item, or -1 where all kMaxColours are taken.
+/// The colour of an item that has none: all kMaxColours are taken at one of its vertices, or it was left out.
+constexpr std::uint16_t kNoColour = std::numeric_limits<std::uint16_t>::max();
+
+/// Greedy colouring of items with two or three vertices each: an item takes the lowest of 256 colours that no
+/// item before it at one of its vertices has. `vertices_of(i, v)` writes item i's vertices to v and returns
+/// their count, or returns 0 to leave the item out. Returns the colour per item, kNoColour for the items left
+/// out and those for which all 256 are taken. (16 bits per item: at 250 x 250 there are 1.45 million springs,
+/// and every byte of this list is a fresh page to touch at the first substep.)
 template <typename VerticesOf>
-std::vector<int> greedyColours(std::size_t item_count, std::size_t vertex_count, VerticesOf vertices_of) {
+std::vector<std::uint16_t> greedyColours(std::size_t item_count, std::size_t vertex_count, VerticesOf vertices_of) {
   constexpr int kWords = 4;  // 256 colours
   std::vector<std::uint64_t> used(kWords * vertex_count, 0);
-  std::vector<int> colour(item_count, -1);
+  std::vector<std::uint16_t> colour(item_count, kNoColour);
   VertexIndex v[3];
   for (std::size_t i = 0; i < item_count; ++i) {
     const int k = vertices_of(i, v);
+    if (k == 0) continue;
     for (int word = 0; word < kWords; ++word) {
       std::uint64_t taken = 0;
       for (int j = 0; j < k; ++j) taken |= used[kWords * static_cast<std::size_t>(v[j]) + word];
       if (taken == ~std::uint64_t{0}) continue;
       const int bit = __builtin_ctzll(~taken);
-      colour[i] = 64 * word + bit;
+      colour[i] = static_cast<std::uint16_t>(64 * word + bit);
       for (int j = 0; j < k; ++j)
         used[kWords * static_cast<std::size_t>(v[j]) + word] |= std::uint64_t{1} << bit;
       break;
@@ -126,74 +134,66 @@ void SpringStage::optionsChanged(const SolverOptions& options) {
 }
 
 void SpringStage::buildBatches(const SolverState& state) {
+  constexpr int kColours = 256;
   const std::vector<SpringEnds>& springs = network_->springs();
   const double* w = state.inverse_masses.data();
-  // 32-bit indices in the transient lists: at 250 x 250 (1.45 million springs) every byte of them is a fresh
-  // page to touch at the first substep.
-  std::vector<std::uint32_t> free_springs;
-  free_springs.reserve(springs.size());
-  std::vector<std::size_t> held_springs;  // indices into the network's springs
-  for (std::size_t i = 0; i < springs.size(); ++i) {
-    if (w[springs[i].a] > 0.0 && w[springs[i].b] > 0.0) {
-      free_springs.push_back(static_cast<std::uint32_t>(i));
-    } else {
-      held_springs.push_back(i);
-    }
-  }
-  std::vector<int> colour =
-      greedyColours(free_springs.size(), state.vertexCount(), [&](std::size_t i, VertexIndex* v) {
-        v[0] = springs[free_springs[i]].a;
-        v[1] = springs[free_springs[i]].b;
+  // Only the springs with both ends free are coloured; the others are left out (kNoColour).
+  const std::vector<std::uint16_t> colour =
+      greedyColours(springs.size(), state.vertexCount(), [&](std::size_t i, VertexIndex* v) {
+        if (!(w[springs[i].a] > 0.0 && w[springs[i].b] > 0.0)) return 0;
+        v[0] = springs[i].a;
+        v[1] = springs[i].b;
         return 2;
       });
-  // The springs' indices in the network ordered by colour, each colour in spring order: a counting sort over
-  // the 256 colours (a comparison sort here was the larger part of the re-colouring after every grasp and
-  // release). The colouring's own lists are freed before the batches are allocated (at 250 x 250 they were
-  // 12 MB of the start-up's peak).
-  std::vector<std::size_t> per_colour(257, 0);
-  for (const int c : colour) ++per_colour[c < 0 ? 256 : c];
-  std::vector<std::uint32_t> order(free_springs.size());
-  {
-    std::vector<std::size_t> next(257, 0);
-    for (int c = 1; c <= 256; ++c) next[c] = next[c - 1] + per_colour[c - 1];
-    for (std::size_t i = 0; i < colour.size(); ++i)
-      order[next[colour[i] < 0 ? 256 : colour[i]]++] = free_springs[i];
+  std::array<std::size_t, kColours> per_colour{};
+  for (const std::uint16_t c : colour) {
+    if (c != kNoColour) ++per_colour[c];
   }
-  std::vector<std::uint32_t>().swap(free_springs);
-  std::vector<int>().swap(colour);
-  // Springs no colour was left for (a vertex in more than 256 free springs) come last and join the
-  // one-at-a-time list.
-  held_springs.insert(held_springs.end(), order.end() - static_cast<std::ptrdiff_t>(per_colour[256]),
-                      order.end());
-  int colours = 256;  // greedy colours are 0 .. colours - 1, none of them empty
+  int colours = kColours;  // greedy colours are 0 .. colours - 1, none of them empty
   while (colours > 0 && per_colour[colours - 1] == 0) --colours;
   // Exactly as many batches as needed: no growth by doubling (at 250 x 250 that transient was tens of MB of
   // peak memory). The storage of the last build is kept when it is large enough, so that a grasp or a release
   // does not fault in fresh pages.
-  std::size_t batch_count = 0;
-  for (int c = 0; c < colours; ++c) batch_count += (per_colour[c] + kernel::kLanes - 1) / kernel::kLanes;
+  colour_begin_.assign(1, 0);
+  for (int c = 0; c < colours; ++c)
+    colour_begin_.push_back(colour_begin_.back() + (per_colour[c] + kernel::kLanes - 1) / kernel::kLanes);
+  const std::size_t batch_count = colour_begin_.back();
   batches_.clear();
   if (batches_.capacity() < batch_count) {
     std::vector<SpringBatch>().swap(batches_);
     batches_.reserve(batch_count);
   }
-  colour_begin_.clear();
-  DistanceSpring members[kernel::kLanes];
-  std::size_t begin = 0;
+  batches_.resize(batch_count);
+  // Each colour's springs in the network's order, four to a batch. The colours interleave in that order, so
+  // each colour collects its next batch's springs and writes the batch when the last of them arrives: no list
+  // of the springs ordered by colour (5.8 MB at 250 x 250, at the start-up's peak) is needed. The springs with
+  // a held end, and those no colour was left for (a vertex in more than 256 free springs), are solved one at a
+  // time, in the network's order.
+  struct ColourFill {
+    DistanceSpring members[kernel::kLanes];
+    int count = 0;
+    std::size_t next_batch = 0;
+    std::size_t left = 0;  // springs of the colour not yet in a batch
+  };
+  std::vector<ColourFill> fill(static_cast<std::size_t>(colours));
   for (int c = 0; c < colours; ++c) {
-    colour_begin_.push_back(batches_.size());
-    const std::size_t end = begin + per_colour[c];
-    for (std::size_t k = begin; k < end; k += kernel::kLanes) {
-      const auto lanes = static_cast<int>(std::min<std::size_t>(kernel::kLanes, end - k));
-      for (int lane = 0; lane < lanes; ++lane) members[lane] = network_->spring(order[k + lane]);
-      batches_.push_back(makeSpringBatch(members, lanes));
-    }
-    begin = end;
+    fill[c].next_batch = colour_begin_[c];
+    fill[c].left = per_colour[c];
   }
-  colour_begin_.push_back(batches_.size());
-  std::sort(held_springs.begin(), held_springs.end());
   held_.clear();
-  for (const std::size_t i : held_springs) held_.push_back(network_->spring(i));
+  for (std::size_t i = 0; i < springs.size(); ++i) {
+    if (colour[i] == kNoColour) {
+      held_.push_back(network_->spring(i));
+      continue;
+    }
+    ColourFill& f = fill[colour[i]];
+    f.members[f.count++] = network_->spring(i);
+    const auto lanes = static_cast<int>(std::min<std::size_t>(kernel::kLanes, f.left));
+    if (f.count < lanes) continue;
+    batches_[f.next_batch++] = makeSpringBatch(f.members, lanes);
+    f.left -= static_cast<std::size_t>(lanes);
+    f.count = 0;
+  }
   // The multipliers exist only while substeps iterate (beginSubstep): at one iteration they start at zero in
   // every projection, and 11.6 MB of them at 250 x 250 were first-touched for nothing.
   lambda_.clear();
@@ -299,19 +299,8 @@ StretchLimitStage::StretchLimitStage(const MeshTopology& topology, const std::ve
   edges_.reserve(topology.edges().size());
   for (const Edge& edge : topology.edges()) {
     const double rest = (rest_positions[edge.a] - rest_positions[edge.b]).norm();
-    // A hard (compliance 0), tension-only spring whose rest length is the limit (setLimit()).
-    if (rest > 0.0) edges_.push_back({{edge.a, edge.b, rest, true}, rest * rest, rest});
+    if (rest > 0.0) edges_.push_back({edge.a, edge.b, rest});
   }
-}
-
-void StretchLimitStage::setLimit(double limit) {
-  for (std::vector<LimitedEdge>* edges : {&edges_, &anchors_, &free_edges_}) {
-    for (LimitedEdge& edge : *edges) {
-      edge.spring.rest_length = limit * edge.rest_length;
-      edge.max_length_squared = edge.spring.rest_length * edge.spring.rest_length;
-    }
-  }
-  limit_ = limit;
 }
 
 void StretchLimitStage::heldChanged(VertexIndex, bool) { order_valid_ = false; }
@@ -355,7 +344,7 @@ void StretchLimitStage::orderFromHeldVertices(const std::vector<double>& inverse
   std::vector<std::size_t> count(order_.size() + 1, 0);
   free_edges_.clear();
   for (const LimitedEdge& edge : edges_) {
-    const std::size_t ra = rank[edge.spring.a], rb = rank[edge.spring.b];
+    const std::size_t ra = rank[edge.a], rb = rank[edge.b];
     if (ra == std::numeric_limits<std::size_t>::max()) {
       free_edges_.push_back(edge);
     } else {
@@ -367,10 +356,10 @@ void StretchLimitStage::orderFromHeldVertices(const std::vector<double>& inverse
   anchors_.resize(anchor_begin_.back());
   std::vector<std::size_t> next(anchor_begin_.begin(), anchor_begin_.end() - 1);
   for (const LimitedEdge& edge : edges_) {
-    const std::size_t ra = rank[edge.spring.a], rb = rank[edge.spring.b];
+    const std::size_t ra = rank[edge.a], rb = rank[edge.b];
     if (ra == std::numeric_limits<std::size_t>::max()) continue;
     LimitedEdge anchored = edge;
-    if (ra > rb) std::swap(anchored.spring.a, anchored.spring.b);
+    if (ra > rb) std::swap(anchored.a, anchored.b);
     anchors_[next[std::max(ra, rb)]++] = anchored;
   }
   order_valid_ = true;
@@ -395,10 +384,11 @@ void StretchLimitStage::orderFromHeldVertices(const std::vector<double>& inverse
 void StretchLimitStage::solve(SolverState& state, const SubstepContext& context) {
   const double limit = context.options->stretch_limit;
   if (limit == 0.0) return;  // off
-  if (limit != limit_) setLimit(limit);
+  limit_ = limit;
   const Vec3* x = state.positions.data();
-  const auto beyond = [x](const LimitedEdge& edge) {
-    return (x[edge.spring.a] - x[edge.spring.b]).squaredNorm() > edge.max_length_squared;
+  const auto beyond = [this, x](const LimitedEdge& edge) {
+    const double max_length = maxLength(edge);
+    return (x[edge.a] - x[edge.b]).squaredNorm() > max_length * max_length;
   };
   if (std::none_of(edges_.begin(), edges_.end(), beyond)) return;  // at rest: every substep
   if (!order_valid_) orderFromHeldVertices(state.inverse_masses);
@@ -428,21 +418,22 @@ bool StretchLimitStage::sweepFromHolds(SolverState& state) {
     for (int cycle = 0; cycle < kAnchorCycles; ++cycle) {
       moved = false;
       for (const LimitedEdge* edge = begin; edge != end; ++edge) {
-        const VertexIndex anchor = edge->spring.a;
+        const VertexIndex anchor = edge->a;
         const Vec3 d = x[v] - x[anchor];
         const double length_squared = d.squaredNorm();
-        if (!(length_squared > edge->max_length_squared)) continue;
+        const double max_length = maxLength(*edge);
+        if (!(length_squared > max_length * max_length)) continue;
         moved = true;
         undo_.emplace_back(&x[v], x[v]);
         Vec3& impulse = state.held_impulse[w[anchor] == 0.0 ? anchor : root_[v]];
         undo_.emplace_back(&impulse, impulse);
         if (w[anchor] == 0.0) {
           double lambda = 0.0;
-          solveDistanceSpring(edge->spring, 0.0, hard, x, state.previous_positions.data(), w, &lambda,
+          solveDistanceSpring(limitSpring(*edge), 0.0, hard, x, state.previous_positions.data(), w, &lambda,
                               state.held_impulse.data());
         } else {
           const Vec3 before = x[v];
-          x[v] = x[anchor] + (edge->spring.rest_length / std::sqrt(length_squared)) * d;
+          x[v] = x[anchor] + (max_length / std::sqrt(length_squared)) * d;
           impulse -= (x[v] - before) / w[v];
         }
       }
@@ -450,8 +441,8 @@ bool StretchLimitStage::sweepFromHolds(SolverState& state) {
     }
     if (!moved) continue;
     for (const LimitedEdge* edge = begin; edge != end; ++edge) {
-      if ((x[v] - x[edge->spring.a]).squaredNorm() > kConflictSquared * edge->max_length_squared)
-        return false;
+      const double max_length = maxLength(*edge);
+      if ((x[v] - x[edge->a]).squaredNorm() > kConflictSquared * (max_length * max_length)) return false;
     }
   }
   return true;
@@ -461,9 +452,10 @@ void StretchLimitStage::projectMassWeighted(const std::vector<LimitedEdge>& edge
   Vec3* x = state.positions.data();
   const XpbdSubstep hard{0.0, 0.0};
   for (const LimitedEdge& edge : edges) {
-    if (!((x[edge.spring.a] - x[edge.spring.b]).squaredNorm() > edge.max_length_squared)) continue;
+    const double max_length = maxLength(edge);
+    if (!((x[edge.a] - x[edge.b]).squaredNorm() > max_length * max_length)) continue;
     double lambda = 0.0;
-    solveDistanceSpring(edge.spring, 0.0, hard, x, state.previous_positions.data(),
+    solveDistanceSpring(limitSpring(edge), 0.0, hard, x, state.previous_positions.data(),
                         state.inverse_masses.data(), &lambda, state.held_impulse.data());
   }
 }

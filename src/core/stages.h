@@ -133,13 +133,17 @@ class StretchLimitStage : public ConstraintStage {
   void heldChanged(VertexIndex v, bool held) override;
 
  private:
+  /// An edge's ends and rest length, m (16 bytes: its limit, limit_ times the rest length, is computed where it
+  /// is used, so that at 250 x 250 the 186,000 edges and as many anchors take 6 MB instead of 15).
   struct LimitedEdge {
-    DistanceSpring spring;      // rest length: the limit times the edge's rest length, m
-    double max_length_squared;  // m^2
-    double rest_length;         // m
+    VertexIndex a;
+    VertexIndex b;
+    double rest_length;
   };
-  /// Sets every edge's limit to `limit` times its rest length.
-  void setLimit(double limit);
+  /// The longest the edge may be, m.
+  double maxLength(const LimitedEdge& edge) const { return limit_ * edge.rest_length; }
+  /// The edge as a hard, tension-only spring whose rest length is its limit.
+  DistanceSpring limitSpring(const LimitedEdge& edge) const { return {edge.a, edge.b, maxLength(edge), true}; }
   /// Sorts the vertices that a held vertex reaches by their graph distance from the held vertices (then by
   /// index) and gives each its edges to the vertices before it in that order, its anchors; the other edges
   /// (of parts that no held vertex reaches) go to free_edges_.
@@ -149,12 +153,12 @@ class StretchLimitStage : public ConstraintStage {
   /// between them be).
   bool sweepFromHolds(SolverState& state);
   /// One Gauss-Seidel pass over `edges`, the correction split by inverse mass.
-  static void projectMassWeighted(const std::vector<LimitedEdge>& edges, SolverState& state);
+  void projectMassWeighted(const std::vector<LimitedEdge>& edges, SolverState& state);
 
   const MeshTopology& topology_;
   std::vector<LimitedEdge> edges_;  // every mesh edge with a rest length, in topology order
   /// Reached vertices in solve order; vertex order_[i]'s anchors are anchors_[anchor_begin_[i],
-  /// anchor_begin_[i + 1]), each with spring.a the anchor and spring.b the vertex.
+  /// anchor_begin_[i + 1]), each with a the anchor and b the vertex.
   std::vector<VertexIndex> order_;
   std::vector<std::size_t> anchor_begin_;
   std::vector<LimitedEdge> anchors_;
@@ -162,7 +166,7 @@ class StretchLimitStage : public ConstraintStage {
   /// Per vertex: the held vertex that its breadth-first level counts from (the nearest hold, by edges).
   std::vector<VertexIndex> root_;
   bool order_valid_ = false;
-  double limit_ = 0.0;                                      // of edges_, anchors_ and free_edges_
+  double limit_ = 0.0;  // options.stretch_limit as of the last solve()
   /// What the sweep overwrote (a position or a held impulse, and its value before), in order, so that a sweep
   /// that ends in a conflict can be undone without copying the whole state first.
   std::vector<std::pair<Vec3*, Vec3>> undo_;
