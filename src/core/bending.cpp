@@ -122,7 +122,11 @@ SpringNetwork::SpringNetwork(const MeshTopology& topology, const std::vector<Vec
       model_(model),
       levels_(levels),
       held_(topology.vertexCount(), 0),
-      search_(topology) {}
+      search_(topology) {
+  if (topology.vertexCount() >= kMaxSpringNetworkVertices)
+    throw std::invalid_argument("a spring network takes fewer than 2^30 vertices, this mesh has " +
+                                std::to_string(topology.vertexCount()));
+}
 
 DistanceSpring SpringNetwork::spring(std::size_t i) const {
   const SpringEnds& s = springs_[i];

@@ -29,14 +29,18 @@ struct DistanceSpring {
   bool tension_only;
 };
 
-/// A spring as a SpringNetwork stores it: its ends and kind, 12 bytes. Its rest length is the distance of its
-/// ends in the network's rest shape, computed when asked for (SpringNetwork::spring()): 1.45 million springs
-/// at 250 x 250 held 35 MB as DistanceSprings, 17 MB so.
+/// A spring as a SpringNetwork stores it: its ends and kind, 8 bytes (b and the kind share a word, so a
+/// network's vertices are fewer than kMaxSpringNetworkVertices). Its rest length is the distance of its ends
+/// in the network's rest shape, computed when asked for (SpringNetwork::spring()): 1.45 million springs at
+/// 250 x 250 held 35 MB as DistanceSprings, 12 MB so.
 struct SpringEnds {
   VertexIndex a;
-  VertexIndex b;
-  bool tension_only;
+  VertexIndex b : 31;
+  bool tension_only : 1;
 };
+static_assert(sizeof(SpringEnds) == 8, "SpringEnds packs b and tension_only into one 32-bit word");
+/// The vertex count a SpringNetwork accepts: below the largest b that SpringEnds holds, 2^30.
+constexpr std::size_t kMaxSpringNetworkVertices = std::size_t{1} << 30;
 
 /// The ring levels of the k-ring springs.
 struct BendingLevels {
