@@ -2,7 +2,6 @@
 #include <sbd_cloth/core/fold_stops.h>
 
 #include <algorithm>
-#include <unordered_map>
 
 namespace sbd_cloth {
 namespace {
@@ -21,33 +20,37 @@ FoldStops::FoldStops(const ClothMesh& mesh, const MeshTopology& topology)
   // Reserved here, so that stepping does not allocate.
   active_.reserve(triangles_.size());
   opened_.reserve(triangles_.size());
-  std::unordered_map<VertexPair, EdgeStencil> hinge_of_edge;
-  for (const EdgeStencil& stencil : interiorEdgeStencils(mesh, topology)) {
-    hinge_of_edge.emplace(makeVertexPair(stencil.e0, stencil.e1), stencil);
-  }
   for (std::size_t t = 0; t < triangles_.size(); ++t) {
     FoldStop& stop = stops_[t];
     stop.hinge_count = 0;
+    // MeshTopology links two triangles only across an edge that exactly these two share, which is the edge
+    // that interiorEdgeStencils() gives a stencil for (a triangle with a repeated corner can be linked to
+    // itself, and has no hinge there).
     for (int neighbour : topology.triangleNeighbours(t)) {
-      if (neighbour < 0) continue;
-      // The edge t shares with this neighbour: the two vertices they have in common.
-      VertexIndex shared[2];
-      int count = 0;
-      for (VertexIndex v : triangles_[t]) {
-        for (VertexIndex u : triangles_[neighbour]) {
-          if (u == v && count < 2) shared[count++] = v;
-        }
-      }
-      if (count != 2) continue;
-      const auto hinge = hinge_of_edge.find(makeVertexPair(shared[0], shared[1]));
-      if (hinge == hinge_of_edge.end()) continue;  // a non-manifold edge
-      stop.neighbours[stop.hinge_count] = neighbour;
-      stop.hinges[stop.hinge_count] = hinge->second;
-      ++stop.hinge_count;
+      if (neighbour >= 0 && neighbour != static_cast<int>(t)) stop.neighbours[stop.hinge_count++] = neighbour;
     }
     if (stop.hinge_count < 2) stop.hinge_count = 0;  // a corner triangle can fold over its one neighbour
     if (stop.hinge_count > 0) watched_.push_back({static_cast<int>(t), stop.neighbours[0]});
   }
+}
+
+EdgeStencil FoldStops::hinge(int t, int k) const {
+  const Triangle& own = triangles_[t];
+  const Triangle& other = triangles_[stops_[t].neighbours[k]];
+  const auto in_other = [&other](VertexIndex v) { return v == other[0] || v == other[1] || v == other[2]; };
+  int shared[2] = {0, 1};  // corners of `own`
+  int count = 0;
+  for (int i = 0; i < 3 && count < 2; ++i) {
+    if (in_other(own[i])) shared[count++] = i;
+  }
+  const VertexIndex e0 = own[shared[0]], e1 = own[shared[1]];
+  const VertexIndex own_opposite = own[3 - shared[0] - shared[1]];
+  VertexIndex other_opposite = other[0];
+  for (const VertexIndex u : other) {
+    if (u != e0 && u != e1) other_opposite = u;
+  }
+  return {std::min(e0, e1), std::max(e0, e1), std::min(own_opposite, other_opposite),
+          std::max(own_opposite, other_opposite)};
 }
 
 namespace {
@@ -85,12 +88,12 @@ void FoldStops::open(int t, Vec3* x, const double* w, Vec3* held_impulse) {
   for (int k = 0; k < stop.hinge_count; ++k) {
     double angle = 0.0;
     Vec3 grad[4];
-    if (dihedralAngleGradients(stop.hinges[k], x, &angle, grad) && (least < 0 || angle < least_angle)) {
+    if (dihedralAngleGradients(hinge(t, k), x, &angle, grad) && (least < 0 || angle < least_angle)) {
       least = k;
       least_angle = angle;
     }
   }
-  if (least >= 0) stopHinge(stop.hinges[least], kOpenedFold, x, w, held_impulse);
+  if (least >= 0) stopHinge(hinge(t, least), kOpenedFold, x, w, held_impulse);
   opened_.push_back(t);
 }
 

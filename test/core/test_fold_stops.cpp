@@ -51,11 +51,11 @@ TEST(FoldStops, ATriangleFoldedOverBothNeighboursOpensItsLeastFoldedHinge) {
   for (const auto& [fold_d, fold_e] : {std::pair{100.0, 100.0}, std::pair{150.0, 120.0},
                                        std::pair{120.0, 175.0}, std::pair{175.0, 175.0}}) {
     std::vector<Vec3> x = folded(fold_d * kDegree, fold_e * kDegree);
-    EXPECT_NEAR(hingeAngle(stops.stops()[0].hinges[0], x), fold_d * kDegree, 1e-9);
-    EXPECT_NEAR(hingeAngle(stops.stops()[0].hinges[1], x), fold_e * kDegree, 1e-9);
+    EXPECT_NEAR(hingeAngle(stops.hinge(0, 0), x), fold_d * kDegree, 1e-9);
+    EXPECT_NEAR(hingeAngle(stops.hinge(0, 1), x), fold_e * kDegree, 1e-9);
     std::vector<Vec3> held(5, Vec3::Zero());
     stops.solve(x.data(), w, held.data());
-    const double a0 = hingeAngle(stops.stops()[0].hinges[0], x), a1 = hingeAngle(stops.stops()[0].hinges[1], x);
+    const double a0 = hingeAngle(stops.hinge(0, 0), x), a1 = hingeAngle(stops.hinge(0, 1), x);
     const std::string label = std::to_string(fold_d) + " and " + std::to_string(fold_e) + " degrees";
     // No longer flipped over both, opened to about 85 degrees, not flat; the more folded hinge stays folded.
     EXPECT_LT(std::min(a0, a1), 90.0 * kDegree) << label;

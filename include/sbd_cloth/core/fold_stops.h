@@ -32,10 +32,11 @@
 
 namespace sbd_cloth {
 
+/// A triangle's stop: the neighbours it folds over. (16 bytes: the hinges are found again from the two
+/// triangles when a stop acts, FoldStops::hinge(), so that at 250 x 250 the stops take 2 MB instead of 8.)
 struct FoldStop {
-  std::array<int, 3> neighbours;     ///< triangle indices; the first `hinge_count` are valid
-  std::array<EdgeStencil, 3> hinges; ///< the shared edges, in the same order
-  int hinge_count;                   ///< 2 (a triangle on the free edge) or 3
+  std::array<int, 3> neighbours;  ///< triangle indices; the first `hinge_count` are valid
+  int hinge_count;                ///< 2 (a triangle on the free edge) or 3
 };
 
 class FoldStops {
@@ -53,6 +54,9 @@ class FoldStops {
 
   /// One per triangle, indexed by triangle; hinge_count 0 where the triangle has no stop.
   const std::vector<FoldStop>& stops() const { return stops_; }
+  /// The edge triangle t shares with its k-th neighbour of stops()[t], as interiorEdgeStencils() gives it:
+  /// the edge's ends ascending, then the two opposite vertices ascending.
+  EdgeStencil hinge(int t, int k) const;
   /// Triangles with a stop.
   std::size_t size() const { return watched_.size(); }
 
