@@ -5,6 +5,7 @@
 #include <iterator>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace sbd_cloth {
 namespace {
@@ -116,9 +117,9 @@ double springComplianceScale(double compliance, std::size_t spring_count, double
 
 // --- SpringNetwork -----------------------------------------------------------------------------------------
 
-SpringNetwork::SpringNetwork(const MeshTopology& topology, const std::vector<Vec3>& rest_positions,
+SpringNetwork::SpringNetwork(const MeshTopology& topology, std::shared_ptr<const RestShape> rest,
                              BendingModel model, const BendingLevels& levels)
-    : rest_positions_(rest_positions),
+    : rest_(std::move(rest)),
       model_(model),
       levels_(levels),
       held_(topology.vertexCount(), 0),
@@ -130,12 +131,14 @@ SpringNetwork::SpringNetwork(const MeshTopology& topology, const std::vector<Vec
 
 DistanceSpring SpringNetwork::spring(std::size_t i) const {
   const SpringEnds& s = springs_[i];
-  return {s.a, s.b, (rest_positions_[s.a] - rest_positions_[s.b]).norm(), s.tension_only};
+  const std::vector<Vec3>& x = rest_->positions;
+  return {s.a, s.b, (x[s.a] - x[s.b]).norm(), s.tension_only};
 }
 
 SpringNetwork SpringNetwork::crossover(const ClothMesh& mesh, const MeshTopology& topology, double compliance,
                                        double rest_area, bool compression) {
-  SpringNetwork network(topology, mesh.positions, BendingModel::kCrossover, BendingLevels{});
+  SpringNetwork network(topology, std::make_shared<const RestShape>(RestShape{mesh.positions, {}}),
+                        BendingModel::kCrossover, BendingLevels{});
   std::vector<VertexPair> pairs;
   for (const EdgeStencil& s : interiorEdgeStencils(mesh, topology))
     pairs.push_back(makeVertexPair(s.o0, s.o1));
@@ -152,10 +155,17 @@ SpringNetwork SpringNetwork::crossover(const ClothMesh& mesh, const MeshTopology
 SpringNetwork SpringNetwork::rings(const MeshTopology& topology, const std::vector<Vec3>& rest_positions,
                                    BendingModel model, const BendingLevels& levels, double compliance,
                                    double rest_area, bool compression) {
+  return rings(topology, std::make_shared<const RestShape>(RestShape{rest_positions, {}}), model, levels,
+               compliance, rest_area, compression);
+}
+
+SpringNetwork SpringNetwork::rings(const MeshTopology& topology, std::shared_ptr<const RestShape> rest,
+                                   BendingModel model, const BendingLevels& levels, double compliance,
+                                   double rest_area, bool compression) {
   if (model != BendingModel::kAdaptive && model != BendingModel::kLod) {
     throw std::invalid_argument("SpringNetwork::rings needs the adaptive or lod model");
   }
-  SpringNetwork network(topology, rest_positions, model, levels);
+  SpringNetwork network(topology, std::move(rest), model, levels);
   // Breadth-first search per vertex, keeping only the partners with a larger index: each pair once, in
   // O(vertices x ring size), with no pair set to deduplicate.
   const RingRange range = looseRange(model, levels);

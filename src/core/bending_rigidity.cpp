@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <unordered_map>
+#include <utility>
 
 namespace sbd_cloth {
 namespace {
@@ -181,10 +182,14 @@ void elementMatrixRow(const RigidityElementRows& rows, int m, int i, double* ter
 // element once and adds its own matrix into K; setHeld(), energy() and the iterated solve fit again the
 // elements they need (the same inputs, the same bits).
 BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topology)
-    : rest_positions_(mesh.positions), triangles_(mesh.triangles) {
+    : BendingRigidity(makeRestShape(mesh), topology) {}
+
+BendingRigidity::BendingRigidity(std::shared_ptr<const RestShape> rest, const MeshTopology& topology)
+    : rest_(std::move(rest)) {
   (void)topology;
-  const std::vector<Vec3>& p = mesh.positions;
-  const std::size_t triangle_count = mesh.triangles.size();
+  const std::vector<Vec3>& p = rest_->positions;
+  const std::vector<Triangle>& triangles = rest_->triangles;
+  const std::size_t triangle_count = triangles.size();
   // The triangle across each edge of every triangle (kNoTriangle unless the edge has exactly two), from a
   // hash map of the triangles of every edge (an ordered map of vectors took a large part of the start-up at
   // 250 x 250, and looking each hinge up in the hash map, about 20 times per triangle, 15 % of it).
@@ -199,8 +204,7 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
     std::vector<std::array<EdgeTriangles*, 3>> sides(triangle_count);
     for (std::size_t t = 0; t < triangle_count; ++t) {
       for (int k = 0; k < 3; ++k) {
-        EdgeTriangles& sharing =
-            edge_triangles[edgeKey(mesh.triangles[t][k], mesh.triangles[t][(k + 1) % 3])];
+        EdgeTriangles& sharing = edge_triangles[edgeKey(triangles[t][k], triangles[t][(k + 1) % 3])];
         if (sharing.count < 2) sharing.first[sharing.count] = static_cast<std::uint32_t>(t);
         ++sharing.count;
         sides[t][k] = &sharing;  // unordered_map never moves its elements
@@ -220,9 +224,9 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
   elements_.reserve(triangle_count);
   stencil_.reserve(kMaxStencil * triangle_count);
   for (std::size_t ti = 0; ti < triangle_count; ++ti) {
-    const Triangle& t = mesh.triangles[ti];
+    const Triangle& t = triangles[ti];
     if (!(0.5 * (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]).norm() > 0.0)) continue;
-    const ElementHinges hinges = gatherHinges(ti, triangles_, across_edge_);
+    const ElementHinges hinges = gatherHinges(ti, triangles, across_edge_);
     if (hinges.hinge_count < 3) continue;
     RigidityElement element;
     element.first_vertex = static_cast<std::uint32_t>(stencil_.size());
@@ -236,7 +240,7 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
   // K in CSR with each row's columns ascending. The pattern first: row v holds every vertex that shares an
   // element's stencil with v (from the elements of each vertex, with a per-vertex mark instead of a set). (A
   // map per row, as before, took most of the start-up at 250 x 250: 2.3 million nodes, about 4 s here.)
-  const std::size_t n = mesh.vertexCount();
+  const std::size_t n = p.size();
   held_.assign(n, 0);
   std::vector<std::uint32_t>& element_offsets = element_offsets_;
   std::vector<std::uint32_t>& elements_of = elements_of_;
@@ -301,8 +305,8 @@ BendingRigidity::BendingRigidity(const ClothMesh& mesh, const MeshTopology& topo
 
 bool BendingRigidity::fitElement(std::size_t e, RigidityElementRows* rows) const {
   const RigidityElement& element = elements_[e];
-  return fitRows(triangles_[element.triangle], gatherHinges(element.triangle, triangles_, across_edge_),
-                 rest_positions_, rows);
+  return fitRows(rest_->triangles[element.triangle],
+                 gatherHinges(element.triangle, rest_->triangles, across_edge_), rest_->positions, rows);
 }
 
 // Row v again, from fits of its elements (`fits`: element index -> its rows, for the elements of the rows
@@ -342,7 +346,7 @@ void BendingRigidity::setHeld(VertexIndex v, bool held) {
   std::vector<VertexIndex> rows;
   for (std::uint32_t k = element_offsets_[v]; k < element_offsets_[v + 1]; ++k) {
     const std::uint32_t e = elements_of_[k];
-    const Triangle& corners = triangles_[elements_[e].triangle];
+    const Triangle& corners = rest_->triangles[elements_[e].triangle];
     if (corners[0] != v && corners[1] != v && corners[2] != v) continue;
     const bool inside = held_[corners[0]] && held_[corners[1]] && held_[corners[2]];
     const double weight = inside ? kHeldElementWeight : 1.0;

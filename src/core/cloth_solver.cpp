@@ -65,6 +65,8 @@ const ObstacleContacts& ClothSolver::obstacleContacts() const { return contacts_
 // on it.
 void ClothSolver::buildStages(const ClothMesh& mesh) {
   const BendingOptions& bending = options_.bending;
+  // One copy of the rest positions and triangles for the stages that keep them.
+  const std::shared_ptr<const RestShape> rest = makeRestShape(mesh);
   double rest_area = 0.0;
   for (const StrainTriangleRest& tri : triangles_) rest_area += tri.rest_area;
   switch (bending.model) {
@@ -80,7 +82,7 @@ void ClothSolver::buildStages(const ClothMesh& mesh) {
     case BendingModel::kLod:
       bending_levels_ = chooseBendingLevels(*topology_, bending);
       stages_.push_back(std::make_unique<SpringStage>(
-          std::make_unique<SpringNetwork>(SpringNetwork::rings(*topology_, mesh.positions, bending.model,
+          std::make_unique<SpringNetwork>(SpringNetwork::rings(*topology_, rest, bending.model,
                                                                bending_levels_, bending.spring_compliance,
                                                                rest_area, bending.compression_springs)),
           bending.model == BendingModel::kLod ? "lod springs" : "adaptive springs"));
@@ -99,13 +101,13 @@ void ClothSolver::buildStages(const ClothMesh& mesh) {
     if (const auto* springs = dynamic_cast<const SpringStage*>(stage.get())) springs_ = &springs->network();
   }
   // The physical rigidity after the model's springs or elements (which, for lod, spread load near the pins).
-  auto rigidity = std::make_unique<BendingRigidityStage>(std::make_unique<BendingRigidity>(mesh, *topology_));
+  auto rigidity = std::make_unique<BendingRigidityStage>(std::make_unique<BendingRigidity>(rest, *topology_));
   rigidity_ = rigidity.get();
   stages_.push_back(std::move(rigidity));
   stages_.push_back(std::make_unique<StrainTriangleStage>(triangles_, state_.vertexCount()));
   // After the iterations, before the contacts: no triangle leaves the substep folded over all its neighbours.
-  stages_.push_back(std::make_unique<FoldStopStage>(FoldStops(mesh, *topology_)));
-  auto self_collision = std::make_unique<SelfCollisionStage>(mesh.triangles, *topology_, mesh.positions);
+  stages_.push_back(std::make_unique<FoldStopStage>(FoldStops(rest, *topology_)));
+  auto self_collision = std::make_unique<SelfCollisionStage>(rest, *topology_);
   self_collision_ = self_collision.get();
   stages_.push_back(std::move(self_collision));
   if (options_.self_collision.enabled) self_collision_->enable(selfCollisionThickness());

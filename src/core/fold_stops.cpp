@@ -2,6 +2,7 @@
 #include <sbd_cloth/core/fold_stops.h>
 
 #include <algorithm>
+#include <utility>
 
 namespace sbd_cloth {
 namespace {
@@ -12,15 +13,18 @@ constexpr std::size_t kTrianglesPerChunk = 4096;
 }  // namespace
 
 FoldStops::FoldStops(const ClothMesh& mesh, const MeshTopology& topology)
-    : triangles_(mesh.triangles),
-      stops_(mesh.triangles.size()),
-      normals_(mesh.triangles.size()),
-      last_pass_(mesh.triangles.size(), -1),
-      beside_held_(mesh.vertexCount(), 0) {
+    : FoldStops(makeRestShape(mesh), topology) {}
+
+FoldStops::FoldStops(std::shared_ptr<const RestShape> rest, const MeshTopology& topology)
+    : rest_(std::move(rest)),
+      stops_(rest_->triangles.size()),
+      normals_(rest_->triangles.size()),
+      last_pass_(rest_->triangles.size(), -1),
+      beside_held_(rest_->positions.size(), 0) {
   // Reserved here, so that stepping does not allocate.
-  active_.reserve(triangles_.size());
-  opened_.reserve(triangles_.size());
-  for (std::size_t t = 0; t < triangles_.size(); ++t) {
+  active_.reserve(stops_.size());
+  opened_.reserve(stops_.size());
+  for (std::size_t t = 0; t < stops_.size(); ++t) {
     FoldStop& stop = stops_[t];
     stop.hinge_count = 0;
     // MeshTopology links two triangles only across an edge that exactly these two share, which is the edge
@@ -35,8 +39,8 @@ FoldStops::FoldStops(const ClothMesh& mesh, const MeshTopology& topology)
 }
 
 EdgeStencil FoldStops::hinge(int t, int k) const {
-  const Triangle& own = triangles_[t];
-  const Triangle& other = triangles_[stops_[t].neighbours[k]];
+  const Triangle& own = rest_->triangles[t];
+  const Triangle& other = rest_->triangles[stops_[t].neighbours[k]];
   const auto in_other = [&other](VertexIndex v) { return v == other[0] || v == other[1] || v == other[2]; };
   int shared[2] = {0, 1};  // corners of `own`
   int count = 0;
@@ -103,19 +107,20 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope,
   // sweep over every triangle is the stops' whole cost while nothing is folded, so it runs on flat arrays: the
   // normals, then the first neighbour of each watched triangle (almost always on the same side, which ends the
   // test).
-  const std::size_t count = triangles_.size();
+  const std::vector<Triangle>& triangles = rest_->triangles;
+  const std::size_t count = triangles.size();
   if (count == 0) return;
   // Beside held vertices only: the corners of every triangle with a held corner are flagged, and a triangle is
   // watched when one of its corners is. (The vertices beside a held one are exactly those sharing a triangle
   // with it.) The flags change only when a vertex is held or released (heldChanged()).
   const bool everywhere = scope == Scope::kEverywhere;
   auto watched = [&](int t) {
-    const Triangle& tri = triangles_[t];
+    const Triangle& tri = triangles[t];
     return everywhere || beside_held_[tri[0]] || beside_held_[tri[1]] || beside_held_[tri[2]];
   };
   if (!everywhere && !beside_held_valid_) {
     beside_held_.assign(beside_held_.size(), 0);
-    for (const Triangle& tri : triangles_) {
+    for (const Triangle& tri : triangles) {
       if (w[tri[0]] == 0.0 || w[tri[1]] == 0.0 || w[tri[2]] == 0.0) {
         for (const VertexIndex v : tri) beside_held_[v] = 1;
       }
@@ -138,7 +143,7 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope,
   const double* p = x[0].data();
   double* normal = normals_[0].data();
   auto computeNormal = [&](std::size_t t) {
-    const Triangle& tri = triangles_[t];
+    const Triangle& tri = triangles[t];
     const double* a = p + 3 * static_cast<std::size_t>(tri[0]);
     const double* b = p + 3 * static_cast<std::size_t>(tri[1]);
     const double* c = p + 3 * static_cast<std::size_t>(tri[2]);
@@ -178,7 +183,7 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope,
       }
     }
     auto refresh = [&](int t) {
-      const Triangle& tri = triangles_[t];
+      const Triangle& tri = triangles[t];
       normals_[t] = (x[tri[1]] - x[tri[0]]).cross(x[tri[2]] - x[tri[0]]);
     };
     for (const int t : active_) {

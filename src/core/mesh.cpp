@@ -141,6 +141,10 @@ void validateMesh(const ClothMesh& mesh, const std::string& source) {
   detail::validateMeshWith(mesh, source, [&source](std::size_t) { return source + ": "; });
 }
 
+std::shared_ptr<const RestShape> makeRestShape(const ClothMesh& mesh) {
+  return std::make_shared<const RestShape>(RestShape{mesh.positions, mesh.triangles});
+}
+
 ClothMesh makeGridMesh(const GridSpec& spec) {
   auto check_size = [](double value, const char* name) {
     if (!(std::isfinite(value) && value > 0.0)) {

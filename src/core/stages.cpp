@@ -588,16 +588,16 @@ void StrainTriangleStage::solve(SolverState& state, const SubstepContext& contex
 
 // --- obstacle contacts -------------------------------------------------------------------------------------
 
-SelfCollisionStage::SelfCollisionStage(std::vector<Triangle> triangles, const MeshTopology& topology,
-                                       std::vector<Vec3> rest_positions)
-    : triangles_(std::move(triangles)), topology_(topology), rest_positions_(std::move(rest_positions)) {}
+SelfCollisionStage::SelfCollisionStage(std::shared_ptr<const RestShape> rest, const MeshTopology& topology)
+    : rest_(std::move(rest)), topology_(topology) {}
 
 std::size_t SelfCollisionStage::constraintCount() const {
   return detector_ ? detector_->vertexTriangleCandidates() + detector_->edgeEdgeCandidates() : 0;
 }
 
 void SelfCollisionStage::enable(double thickness) {
-  if (!detector_) detector_ = std::make_unique<SelfCollision>(triangles_, topology_, rest_positions_, thickness);
+  if (!detector_)
+    detector_ = std::make_unique<SelfCollision>(rest_->triangles, topology_, rest_->positions, thickness);
 }
 
 void SelfCollisionStage::beginStep(const SolverState& state, const SolverOptions& options, double dt,

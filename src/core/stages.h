@@ -201,8 +201,7 @@ class StrainTriangleStage : public ConstraintStage {
 class SelfCollisionStage : public ConstraintStage {
  public:
   /// The rest shape the detector's rest-distance filter is built from; `topology` must outlive the stage.
-  SelfCollisionStage(std::vector<Triangle> triangles, const MeshTopology& topology,
-                     std::vector<Vec3> rest_positions);
+  SelfCollisionStage(std::shared_ptr<const RestShape> rest, const MeshTopology& topology);
   const char* name() const override { return "self-collision"; }
   StagePhase phase() const override { return StagePhase::kAfterIterations; }
   std::size_t constraintCount() const override;
@@ -221,9 +220,8 @@ class SelfCollisionStage : public ConstraintStage {
   const SelfCollision* detector() const { return detector_.get(); }
 
  private:
-  std::vector<Triangle> triangles_;
+  std::shared_ptr<const RestShape> rest_;
   const MeshTopology& topology_;
-  std::vector<Vec3> rest_positions_;
   std::unique_ptr<SelfCollision> detector_;
   int contacts_ = 0;
   double time_ = 0.0;

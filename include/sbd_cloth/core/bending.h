@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <unordered_map>
 #include <vector>
 
@@ -102,6 +103,11 @@ class SpringNetwork {
   static SpringNetwork rings(const MeshTopology& topology, const std::vector<Vec3>& rest_positions,
                              BendingModel model, const BendingLevels& levels, double compliance,
                              double rest_area, bool compression);
+  /// The same, on a rest shape shared with other parts of a solver (the network keeps `rest`; only its
+  /// positions are read).
+  static SpringNetwork rings(const MeshTopology& topology, std::shared_ptr<const RestShape> rest,
+                             BendingModel model, const BendingLevels& levels, double compliance,
+                             double rest_area, bool compression);
 
   /// Adds (held) or removes (not held) the tight-level springs of v; a pair shared by two held vertices
   /// exists once and stays until neither holds it. Work is proportional to v's tight ring, not to the mesh.
@@ -129,12 +135,12 @@ class SpringNetwork {
   std::vector<VertexPair> sortedPairs() const;
 
  private:
-  SpringNetwork(const MeshTopology& topology, const std::vector<Vec3>& rest_positions, BendingModel model,
+  SpringNetwork(const MeshTopology& topology, std::shared_ptr<const RestShape> rest, BendingModel model,
                 const BendingLevels& levels);
   /// The vertices v's tight springs go to (depend on the topology only).
   const std::vector<VertexIndex>& tightTargets(VertexIndex v);
 
-  std::vector<Vec3> rest_positions_;
+  std::shared_ptr<const RestShape> rest_;  // the rest lengths' positions
   BendingModel model_;
   BendingLevels levels_;
   double scale_per_compliance_ = 0.0;  // N / A of springComplianceScale

@@ -29,6 +29,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace sbd_cloth {
@@ -62,6 +63,8 @@ class BendingRigidity {
   /// triangle, or a mesh too small to fit II). Cloth is flat at rest: a curved rest mesh gives the
   /// material's metric, not a rest curvature (Bergou et al.'s model has none either).
   BendingRigidity(const ClothMesh& mesh, const MeshTopology& topology);
+  /// The same, on a rest shape shared with other parts of a solver (it keeps `rest`).
+  BendingRigidity(std::shared_ptr<const RestShape> rest, const MeshTopology& topology);
 
   std::size_t size() const { return elements_.size(); }
   /// Vector constraints in all (3 per element plus the fit residuals).
@@ -108,8 +111,7 @@ class BendingRigidity {
  private:
   // The rest mesh, from which an element is fitted again (fitElement()) where its rows are needed after the
   // constructor.
-  std::vector<Vec3> rest_positions_;
-  std::vector<Triangle> triangles_;
+  std::shared_ptr<const RestShape> rest_;
   std::vector<std::array<std::uint32_t, 3>> across_edge_;  // per triangle and edge: the triangle across it
   std::vector<RigidityElement> elements_;
   std::vector<VertexIndex> stencil_;

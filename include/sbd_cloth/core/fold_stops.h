@@ -28,6 +28,7 @@
 #include <sbd_cloth/core/topology.h>
 
 #include <array>
+#include <memory>
 #include <vector>
 
 namespace sbd_cloth {
@@ -51,6 +52,9 @@ class FoldStops {
 
   /// A stop for every triangle with two or three neighbours across manifold edges.
   FoldStops(const ClothMesh& mesh, const MeshTopology& topology);
+  /// The same, on a rest shape shared with other parts of a solver (it keeps `rest`; only its triangles are
+  /// read).
+  FoldStops(std::shared_ptr<const RestShape> rest, const MeshTopology& topology);
 
   /// One per triangle, indexed by triangle; hinge_count 0 where the triangle has no stop.
   const std::vector<FoldStop>& stops() const { return stops_; }
@@ -81,7 +85,7 @@ class FoldStops {
   /// Projects t's least folded hinge to kOpenedFold and records t in opened_.
   void open(int t, Vec3* x, const double* w, Vec3* held_impulse);
 
-  std::vector<Triangle> triangles_;
+  std::shared_ptr<const RestShape> rest_;
   std::vector<FoldStop> stops_;
   std::vector<std::array<int, 2>> watched_;  // the triangles with a stop, ascending, and their first neighbour
   std::vector<Vec3> normals_;  // scratch: the current unnormalised triangle normals

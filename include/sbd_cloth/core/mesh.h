@@ -7,6 +7,7 @@
 
 #include <sbd_cloth/core/types.h>
 
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -35,6 +36,16 @@ struct ClothMesh {
   std::size_t vertexCount() const { return positions.size(); }
   std::size_t triangleCount() const { return triangles.size(); }
 };
+
+/// The rest positions and triangles of a mesh, which several parts of the solver read after construction (the
+/// spring network, the bending rigidity, the fold stops, self-collision): the solver holds them once and
+/// shares them, since at 250 x 250 each copy is 3 MB.
+struct RestShape {
+  std::vector<Vec3> positions;  ///< m
+  std::vector<Triangle> triangles;
+};
+/// A shared copy of the mesh's rest positions and triangles.
+std::shared_ptr<const RestShape> makeRestShape(const ClothMesh& mesh);
 
 /// Plane a generated grid lies in.
 enum class GridPlane {
