@@ -1,15 +1,15 @@
 // Fold stops (fold_stops.h): a triangle folded past 90 degrees over all its neighbours gets its least folded
 // hinge opened to 85; folded over one of them only (a hem, the end of a crease), or less, it is left alone. And
 // the outcome in the solver: a cloth falling from a corner pin flips no triangle at any step.
+#include <gtest/gtest.h>
 #include <sbd_cloth/core/bending_kernels.h>
 #include <sbd_cloth/core/cloth_solver.h>
 #include <sbd_cloth/core/fold_stops.h>
 
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace sbd_cloth {
@@ -102,6 +102,38 @@ TEST(FoldStops, EveryTriangleWithTwoOrThreeNeighboursHasAStop) {
     const auto& neighbours = topology.triangleNeighbours(t);
     const int count = 3 - static_cast<int>(std::count(neighbours.begin(), neighbours.end(), -1));
     EXPECT_EQ(stops.stops()[t].hinge_count, count >= 2 ? count : 0) << "triangle " << t;
+  }
+}
+
+// The stops keep only the neighbours and find each hinge again from the two triangles; the dihedral angle's
+// sign depends on the order of its four vertices, so each must be the stencil interiorEdgeStencils() gives
+// that edge (the one the dihedral model and the stops were written against). On a grid and on the irregular
+// disc (valences 5 to 7, triangles in every orientation).
+TEST(FoldStops, EachHingeIsTheEdgeStencilOfTheSharedEdge) {
+  GridSpec grid;
+  grid.nx = grid.ny = 7;
+  for (const ClothMesh& mesh : {makeGridMesh(grid), loadObjMesh(SBD_CLOTH_TEST_DATA "/disc.obj")}) {
+    const MeshTopology topology(mesh);
+    const FoldStops stops(mesh, topology);
+    std::vector<EdgeStencil> stencils = interiorEdgeStencils(mesh, topology);
+    const auto by_edge = [](const EdgeStencil& l, const EdgeStencil& r) {
+      return std::make_pair(l.e0, l.e1) < std::make_pair(r.e0, r.e1);
+    };
+    std::sort(stencils.begin(), stencils.end(), by_edge);
+    int hinges = 0;
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+      for (int k = 0; k < stops.stops()[t].hinge_count; ++k) {
+        const EdgeStencil hinge = stops.hinge(static_cast<int>(t), k);
+        const auto found = std::lower_bound(stencils.begin(), stencils.end(), hinge, by_edge);
+        ASSERT_TRUE(found != stencils.end() && found->e0 == hinge.e0 && found->e1 == hinge.e1)
+            << "triangle " << t << " hinge " << k << ": no interior edge " << hinge.e0 << "-" << hinge.e1;
+        EXPECT_EQ(found->o0, hinge.o0) << "triangle " << t << " hinge " << k;
+        EXPECT_EQ(found->o1, hinge.o1) << "triangle " << t << " hinge " << k;
+        ++hinges;
+      }
+    }
+    // Every interior edge between two triangles with stops is a hinge of both.
+    EXPECT_GT(hinges, static_cast<int>(stencils.size()));
   }
 }
 
