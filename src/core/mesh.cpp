@@ -100,22 +100,23 @@ void validateMeshWith(const ClothMesh& mesh, const std::string& source,
     }
   }
   const auto vertex_count = static_cast<VertexIndex>(mesh.positions.size());
+  // The messages are put together only for the triangle that fails (at 250 x 250 building them for every
+  // triangle was 6 % of the start-up's instructions).
+  const auto where = [&triangle_prefix](std::size_t t) { return triangle_prefix(t) + "triangle " + std::to_string(t); };
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const Triangle& tri = mesh.triangles[t];
-    const std::string where = triangle_prefix(t) + "triangle " + std::to_string(t);
     for (VertexIndex index : tri) {
       if (index < 0 || index >= vertex_count) {
-        throw MeshError(where + " has vertex index " + std::to_string(index) + ", but there are only " +
+        throw MeshError(where(t) + " has vertex index " + std::to_string(index) + ", but there are only " +
                         std::to_string(vertex_count) + " vertices");
       }
     }
-    const std::string vertices = " (vertices " + std::to_string(tri[0]) + ", " + std::to_string(tri[1]) +
-                                 ", " + std::to_string(tri[2]) + ")";
     const Vec3& a = mesh.positions[tri[0]];
     const Vec3& b = mesh.positions[tri[1]];
     const Vec3& c = mesh.positions[tri[2]];
     if (isDegenerate(triangleArea(a, b, c), longestEdgeSquared(a, b, c))) {
-      throw MeshError(where + vertices + " has zero rest area");
+      throw MeshError(where(t) + " (vertices " + std::to_string(tri[0]) + ", " + std::to_string(tri[1]) + ", " +
+                      std::to_string(tri[2]) + ") has zero rest area");
     }
   }
   if (mesh.material_coords.size() != mesh.triangles.size()) {
@@ -128,8 +129,7 @@ void validateMeshWith(const ClothMesh& mesh, const std::string& source,
     const bool finite = u[0].allFinite() && u[1].allFinite() && u[2].allFinite();
     if (!finite ||
         isDegenerate(std::abs(signedArea2d(u[0], u[1], u[2])), longestEdgeSquared(u[0], u[1], u[2]))) {
-      throw MeshError(triangle_prefix(t) + "triangle " + std::to_string(t) +
-                      (mesh.material_from_uvs ? " has zero area in texture coordinates"
+      throw MeshError(where(t) + (mesh.material_from_uvs ? " has zero area in texture coordinates"
                                               : " has zero area in material coordinates"));
     }
   }
