@@ -279,7 +279,10 @@ BendingRigidity::BendingRigidity(std::shared_ptr<const RestShape> rest, const Me
   matrix_values_.assign(matrix_columns_.size(), 0.0);
   RigidityElementRows rows;
   std::array<double, kMaxStencil> term;
-  std::array<std::uint32_t, kMaxStencil> entry;
+  // Scratch per vertex: the CSR entry of each column of the row being added to, as in assembleRow() (a
+  // binary search of the row for each of the element's columns was 8 % of the start-up's instructions at
+  // 250 x 250).
+  std::vector<std::uint32_t> column_entry(n);
   for (std::size_t e = 0; e < elements_.size(); ++e) {
     RigidityElement& element = elements_[e];
     if (!fitElement(e, &rows)) continue;
@@ -288,13 +291,10 @@ BendingRigidity::BendingRigidity(std::shared_ptr<const RestShape> rest, const Me
     const VertexIndex* stencil = stencil_.data() + element.first_vertex;
     const int m = static_cast<int>(element.vertex_count);
     for (int i = 0; i < m; ++i) {
-      const auto row_begin = matrix_columns_.begin() + matrix_offsets_[stencil[i]];
-      const auto row_end = matrix_columns_.begin() + matrix_offsets_[stencil[i] + 1];
-      for (int j = 0; j < m; ++j)
-        entry[j] = static_cast<std::uint32_t>(std::lower_bound(row_begin, row_end, stencil[j]) -
-                                              matrix_columns_.begin());
+      for (std::uint32_t k = matrix_offsets_[stencil[i]]; k < matrix_offsets_[stencil[i] + 1]; ++k)
+        column_entry[matrix_columns_[k]] = k;
       elementMatrixRow(rows, m, i, term.data());
-      for (int j = 0; j < m; ++j) matrix_values_[entry[j]] += term[j];
+      for (int j = 0; j < m; ++j) matrix_values_[column_entry[stencil[j]]] += term[j];
     }
   }
   row_sums_.assign(n, 0.0);
