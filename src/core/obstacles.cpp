@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace sbd_cloth {
@@ -393,6 +394,49 @@ void ObstacleContacts::beginSubstep(double fraction) {
   }
 }
 
+// The free vertices' bounding box: an obstacle farther than `thickness` from every point of it (its
+// half-space, or its bounding sphere, which the per-vertex loop tests too) touches no vertex in this substep
+// and is left out of the loop over the vertices (a cloth hanging above the floor spent 4 % of the node's tick
+// computing the floor's distance to each vertex). The margin keeps the test on the safe side of the
+// per-vertex distances' rounding, so that what the loop computes is the same with or without it; a non-finite
+// position (its step is rolled back) culls nothing. False when no enabled obstacle is left.
+bool ObstacleContacts::cullFarObstacles(double thickness, const std::vector<double>& inverse_masses,
+                                        const std::vector<Vec3>& positions) {
+  constexpr double kInfinity = std::numeric_limits<double>::infinity();
+  Vec3 lo = Vec3::Constant(kInfinity), hi = Vec3::Constant(-kInfinity), sum = Vec3::Zero();
+  for (std::size_t v = 0; v < positions.size(); ++v) {
+    if (inverse_masses[v] == 0.0) continue;
+    lo = lo.cwiseMin(positions[v]);
+    hi = hi.cwiseMax(positions[v]);
+    sum += positions[v];  // NaN and infinity reach the sum, where min and max would drop a NaN
+  }
+  const bool box_valid = sum.allFinite() && (lo.array() <= hi.array()).all();
+  const Vec3 box_center = 0.5 * (lo + hi), box_half = 0.5 * (hi - lo);
+  bool any = false;
+  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+    Motion& m = motion_[i];
+    m.reaches_cloth = true;
+    if (!m.enabled) continue;
+    const Obstacle& obstacle = obstacles_[i];
+    if (box_valid) {
+      const double margin =
+          1e-9 * (1.0 + box_center.norm() + box_half.norm() + obstacle.pose.translation().norm());
+      if (obstacle.shape == Obstacle::Shape::kPlane) {
+        // The lowest point of the box along the normal, as contactDistance() measures it (padding included).
+        const Vec3 normal = obstacle.pose.linear().col(2);
+        const double lowest = normal.dot(box_center - obstacle.pose.translation()) -
+                              normal.cwiseAbs().dot(box_half) - obstacle.padding;
+        m.reaches_cloth = !(lowest > thickness + margin);
+      } else if (m.bound_radius >= 0.0) {
+        const Vec3 nearest = m.bound_world.cwiseMax(lo).cwiseMin(hi);
+        m.reaches_cloth = !((m.bound_world - nearest).norm() > m.bound_radius + thickness + margin);
+      }
+    }
+    any = any || m.reaches_cloth;
+  }
+  return any;
+}
+
 void ObstacleContacts::resolve(double thickness, const std::vector<double>& masses,
                                const std::vector<double>& inverse_masses, const std::vector<Vec3>& previous,
                                std::vector<Vec3>* positions) {
@@ -407,6 +451,7 @@ void ObstacleContacts::resolve(double thickness, const std::vector<double>& mass
     forwards_[i] = backs_[i].inverse();
     m.bound_world = obstacles_[i].pose * m.bound_center;
   }
+  if (!cullFarObstacles(thickness, inverse_masses, *positions)) return;
   Touch touches[kMaxTouches];
   std::size_t touched[kMaxTouches];
   Vec3 applied[kMaxTouches];
@@ -416,7 +461,7 @@ void ObstacleContacts::resolve(double thickness, const std::vector<double>& mass
     int count = 0;
     for (std::size_t i = 0; i < obstacles_.size() && count < kMaxTouches; ++i) {
       const Motion& m = motion_[i];
-      if (!m.enabled) continue;
+      if (!m.enabled || !m.reaches_cloth) continue;
       if (m.bound_radius >= 0.0) {
         const double reach = m.bound_radius + thickness;
         if ((x - m.bound_world).squaredNorm() > reach * reach) continue;

@@ -2,6 +2,9 @@
 #include <gtest/gtest.h>
 #include <sbd_cloth/core/obstacles.h>
 
+#include <string>
+#include <vector>
+
 namespace sbd_cloth {
 namespace {
 
@@ -88,6 +91,48 @@ TEST(Obstacles, ContactPushesOutAndFrictionHolds) {
   position = Vec3(0, 0, 0.01);
   EXPECT_FALSE(resolveContact(table, 0.005, Vec3::Zero(), &position));
   EXPECT_EQ(position, Vec3(0, 0, 0.01));
+}
+
+// ObstacleContacts leaves an obstacle out of a substep when the free vertices' bounding box is farther than
+// the thickness from it (its half-space, or its bounding sphere): a vertex 1 um inside the contact band is
+// still pushed out to the band's edge, with the other vertices a metre away, and one 1 um outside it is not
+// moved.
+TEST(Obstacles, AVertexJustInsideTheContactBandIsPushedOutAndOneJustOutsideIsNot) {
+  constexpr double kThickness = 0.005;
+  Obstacle tilted_floor = Obstacle::plane(Vec3(0, 0, 0.1), Vec3(0.3, 0, 1).normalized(), 0.0);
+  tilted_floor.padding = 0.01;
+  const Obstacle sphere = Obstacle::sphere(Vec3(2, 0, 0), 0.2, 0.0);
+  Isometry3 capsule_pose = Isometry3::Identity();
+  capsule_pose.translation() = Vec3(-1, 1, 0.5);
+  capsule_pose.linear() = Eigen::AngleAxisd(0.7, Vec3::UnitX()).toRotationMatrix();
+  const Obstacle capsule = Obstacle::capsule(capsule_pose, 0.3, 0.05, 0.0);
+  for (const Obstacle& obstacle : {tilted_floor, sphere, capsule}) {
+    Vec3 normal;
+    // A point on the surface (padding included) and the outward normal there.
+    const Vec3 probe = obstacle.pose.translation() + Vec3(0.03, 0.02, 1.0);
+    const double probe_distance = signedDistance(obstacle, probe, &normal, 10.0);
+    const Vec3 surface = probe - probe_distance * normal;
+    for (const double offset : {-1e-6, 1e-6}) {
+      ObstacleContacts contacts;
+      contacts.set({obstacle});
+      contacts.beginSubstep(1.0);
+      std::vector<Vec3> x = {surface + (kThickness + offset) * normal, surface + 1.0 * normal,
+                             surface + 1.0 * normal + Vec3(0.5, 0.5, 0.5)};
+      const std::vector<Vec3> previous = x;
+      const std::vector<double> masses(x.size(), 1.0), inverse_masses(x.size(), 1.0);
+      contacts.resolve(kThickness, masses, inverse_masses, previous, &x);
+      Vec3 unused;
+      const std::string label = "obstacle type " + std::to_string(static_cast<int>(obstacle.shape)) +
+                                ", vertex " + std::to_string(offset) + " m from the band's edge";
+      if (offset < 0.0) {
+        EXPECT_NEAR(signedDistance(obstacle, x[0], &unused, 10.0), kThickness, 1e-12) << label;
+      } else {
+        EXPECT_EQ(x[0], previous[0]) << label;
+      }
+      EXPECT_EQ(x[1], previous[1]) << label;
+      EXPECT_EQ(x[2], previous[2]) << label;
+    }
+  }
 }
 
 }  // namespace

@@ -113,6 +113,11 @@ class ObstacleContacts {
   void discardStep();
 
  private:
+  /// Sets each obstacle's reaches_cloth for this substep from the free vertices' bounding box; false when no
+  /// enabled obstacle can touch the cloth.
+  bool cullFarObstacles(double thickness, const std::vector<double>& inverse_masses,
+                        const std::vector<Vec3>& positions);
+
   struct Motion {
     Isometry3 start = Isometry3::Identity();     // pose at the beginning of the step
     Isometry3 target = Isometry3::Identity();    // pose at its end
@@ -124,6 +129,7 @@ class ObstacleContacts {
     Vec3 bound_world = Vec3::Zero();             // broad-phase centre in the cloth frame, current substep
     double bound_radius = 0.0;                   // local bounding sphere (broad phase), <0: unbounded
     Vec3 bound_center = Vec3::Zero();            // its centre in the obstacle's frame
+    bool reaches_cloth = true;                   // during the current substep: near the cloth's bounding box
   };
   std::vector<Obstacle> obstacles_;
   std::vector<Motion> motion_;
