@@ -40,9 +40,8 @@ void resetLambda(std::vector<double>* lambda, std::size_t count, const SubstepCo
 #define SBD_CLOTH_CLONES
 #endif
 
-/// Batches and vertices per parallel chunk: fixed, so that chunk bounds never depend on the thread count.
+/// Batches per parallel chunk: fixed, so that chunk bounds never depend on the thread count.
 constexpr std::size_t kBatchesPerChunk = 64;
-constexpr std::size_t kVerticesPerChunk = 2048;
 /// The area ratio below which the strain kernel lifts a triangle back (green_strain_batch.h): a quarter, well
 /// above the metrics' degenerate tenth; measured on the 100 x 100 corner hang (docs/results.md).
 constexpr double kAreaFloor = 0.25;
