@@ -87,17 +87,19 @@ void FoldStops::open(int t, Vec3* x, const double* w, Vec3* held_impulse) {
   // smallest move (opening every hinge also moved the vertices beside a pin patch, and stretched the edges the
   // membrane had no iteration left to correct: hang_corner n = 100, max stretch 1.71 against 1.50).
   const FoldStop& stop = stops_[t];
+  EdgeStencil hinges[3];
   int least = -1;
   double least_angle = 0.0;
   for (int k = 0; k < stop.hinge_count; ++k) {
+    hinges[k] = hinge(t, k);
     double angle = 0.0;
     Vec3 grad[4];
-    if (dihedralAngleGradients(hinge(t, k), x, &angle, grad) && (least < 0 || angle < least_angle)) {
+    if (dihedralAngleGradients(hinges[k], x, &angle, grad) && (least < 0 || angle < least_angle)) {
       least = k;
       least_angle = angle;
     }
   }
-  if (least >= 0) stopHinge(hinge(t, least), kOpenedFold, x, w, held_impulse);
+  if (least >= 0) stopHinge(hinges[least], kOpenedFold, x, w, held_impulse);
   opened_.push_back(t);
 }
 

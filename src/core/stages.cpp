@@ -385,10 +385,7 @@ void StretchLimitStage::solve(SolverState& state, const SubstepContext& context)
   if (limit == 0.0) return;  // off
   limit_ = limit;
   const Vec3* x = state.positions.data();
-  const auto beyond = [this, x](const LimitedEdge& edge) {
-    const double max_length = maxLength(edge);
-    return (x[edge.a] - x[edge.b]).squaredNorm() > max_length * max_length;
-  };
+  const auto beyond = [this, x](const LimitedEdge& edge) { return beyondLimit(edge, x); };
   if (std::none_of(edges_.begin(), edges_.end(), beyond)) return;  // at rest: every substep
   if (!order_valid_) orderFromHeldVertices(state.inverse_masses);
   undo_.clear();
@@ -451,8 +448,7 @@ void StretchLimitStage::projectMassWeighted(const std::vector<LimitedEdge>& edge
   Vec3* x = state.positions.data();
   const XpbdSubstep hard{0.0, 0.0};
   for (const LimitedEdge& edge : edges) {
-    const double max_length = maxLength(edge);
-    if (!((x[edge.a] - x[edge.b]).squaredNorm() > max_length * max_length)) continue;
+    if (!beyondLimit(edge, x)) continue;
     double lambda = 0.0;
     solveDistanceSpring(limitSpring(edge), 0.0, hard, x, state.previous_positions.data(),
                         state.inverse_masses.data(), &lambda, state.held_impulse.data());
