@@ -11,6 +11,10 @@
 #include "box_pairs.h"
 #include "green_strain_batch.h"  // kernel::Lanes: four doubles, with the portable fallback
 
+#if SBD_CLOTH_SIMD && defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace sbd_cloth {
 namespace {
 
@@ -272,24 +276,57 @@ SBD_CLOTH_ALWAYS_INLINE inline Lanes loadLanes(const double* p) {
 SBD_CLOTH_ALWAYS_INLINE inline void storeLanes(double* p, const Lanes& v) { std::memcpy(p, &v, sizeof v); }
 // std::min and std::max lane by lane, which is what Eigen's cwiseMin, cwiseMax and Array::min(scalar) compute
 // (b < a ? b : a): the boxes are those of the former Eigen code to the bit.
+#if SBD_CLOTH_SIMD && defined(__SSE2__)
+// On x86-64 as SSE2 instructions on the two halves of the four lanes: MINPD (x, y) is x < y ? x : y and MAXPD
+// (x, y) is x > y ? x : y, NaN and signed zeros included, which is the select below with its operands
+// swapped. GCC compiles the select on vector types into compare-and-blend sequences and a comparison's lanes
+// into extractions one by one: the motion boxes' tests took about twice the instructions (callgrind, the 100
+// x 100 corner fall).
+struct LaneHalves {
+  __m128d low, high;
+};
+SBD_CLOTH_ALWAYS_INLINE inline LaneHalves halvesOf(const Lanes& v) {
+  LaneHalves h;
+  std::memcpy(&h, &v, sizeof h);
+  return h;
+}
+SBD_CLOTH_ALWAYS_INLINE inline Lanes joined(__m128d low, __m128d high) {
+  const LaneHalves h = {low, high};
+  Lanes v;
+  std::memcpy(&v, &h, sizeof v);
+  return v;
+}
+SBD_CLOTH_ALWAYS_INLINE inline Lanes minLanes(const Lanes& a, const Lanes& b) {
+  const LaneHalves x = halvesOf(a), y = halvesOf(b);
+  return joined(_mm_min_pd(y.low, x.low), _mm_min_pd(y.high, x.high));
+}
+SBD_CLOTH_ALWAYS_INLINE inline Lanes maxLanes(const Lanes& a, const Lanes& b) {
+  const LaneHalves x = halvesOf(a), y = halvesOf(b);
+  return joined(_mm_max_pd(y.low, x.low), _mm_max_pd(y.high, x.high));
+}
+/// Whether any lane of a or of b is > 0 (one mask for both).
+SBD_CLOTH_ALWAYS_INLINE inline bool anyPositive(const Lanes& a, const Lanes& b) {
+  const LaneHalves x = halvesOf(a), y = halvesOf(b);
+  const __m128d zero = _mm_setzero_pd();
+  const __m128d positive = _mm_or_pd(_mm_or_pd(_mm_cmpgt_pd(x.low, zero), _mm_cmpgt_pd(x.high, zero)),
+                                     _mm_or_pd(_mm_cmpgt_pd(y.low, zero), _mm_cmpgt_pd(y.high, zero)));
+  return _mm_movemask_pd(positive) != 0;
+}
+#else
 SBD_CLOTH_ALWAYS_INLINE inline Lanes minLanes(const Lanes& a, const Lanes& b) {
   return kernel::select(b < a, b, a);
 }
 SBD_CLOTH_ALWAYS_INLINE inline Lanes maxLanes(const Lanes& a, const Lanes& b) {
   return kernel::select(a < b, b, a);
 }
-SBD_CLOTH_ALWAYS_INLINE inline bool anyPositive(const Lanes& v) {
-#if SBD_CLOTH_SIMD
-  const Lanes zero = {};
-  const auto positive = v > zero;
-  return (positive[0] | positive[1] | positive[2] | positive[3]) != 0;
-#else
+/// Whether any lane of a or of b is > 0.
+SBD_CLOTH_ALWAYS_INLINE inline bool anyPositive(const Lanes& a, const Lanes& b) {
   for (int lane = 0; lane < kernel::kLanes; ++lane) {
-    if (v[lane] > 0.0) return true;
+    if (a[lane] > 0.0 || b[lane] > 0.0) return true;
   }
   return false;
-#endif
 }
+#endif
 void storeVec3(double* p, const Vec3& v) {
   p[0] = v.x();
   p[1] = v.y();
@@ -335,8 +372,8 @@ SBD_CLOTH_ALWAYS_INLINE inline bool SelfCollision::MotionBox::apart(const Motion
                                    minLanes(loadLanes(quadratic_lo) - loadLanes(other.quadratic_hi), zero);
   const Lanes closing_from_below = minLanes(loadLanes(other.linear_lo) - loadLanes(linear_hi), zero) +
                                    minLanes(loadLanes(other.quadratic_lo) - loadLanes(quadratic_hi), zero);
-  return anyPositive((loadLanes(lo) - loadLanes(other.hi)) + closing_from_above) ||
-         anyPositive((loadLanes(other.lo) - loadLanes(hi)) + closing_from_below);
+  return anyPositive((loadLanes(lo) - loadLanes(other.hi)) + closing_from_above,
+                     (loadLanes(other.lo) - loadLanes(hi)) + closing_from_below);
 }
 
 // --- the stage ----------------------------------------------------------------------------------------------
