@@ -73,6 +73,34 @@ bool resolveProximity(Vec3* const x[4], const Vec3* const previous[4], const dou
 /// True when the boxes swept by the first `split` points and by the others over the substep (start and end
 /// positions) are more than `thickness` apart: then the two primitives neither came within the thickness
 /// nor crossed. The cheap rejection that most candidate pairs take.
+#if SBD_CLOTH_SIMD && defined(__SSE2__)
+// x and y in one SSE2 register and z in another (Vec3 is three unaligned doubles). For finite positions the
+// same answer as the Eigen form below, whatever the order of the minima (a non-finite step is rolled back).
+bool sweptBoxesApart(const Vec3* const x[4], const Vec3* const previous[4], int split, double thickness) {
+  auto xy = [](const Vec3* p) { return _mm_loadu_pd(p->data()); };
+  auto z = [](const Vec3* p) { return _mm_load_sd(p->data() + 2); };
+  __m128d lo_xy[2], hi_xy[2], lo_z[2], hi_z[2];
+  for (int side = 0; side < 2; ++side) {
+    const int begin = side == 0 ? 0 : split, end = side == 0 ? split : 4;
+    lo_xy[side] = _mm_min_pd(xy(x[begin]), xy(previous[begin]));
+    hi_xy[side] = _mm_max_pd(xy(x[begin]), xy(previous[begin]));
+    lo_z[side] = _mm_min_pd(z(x[begin]), z(previous[begin]));
+    hi_z[side] = _mm_max_pd(z(x[begin]), z(previous[begin]));
+    for (int k = begin + 1; k < end; ++k) {
+      lo_xy[side] = _mm_min_pd(lo_xy[side], _mm_min_pd(xy(x[k]), xy(previous[k])));
+      hi_xy[side] = _mm_max_pd(hi_xy[side], _mm_max_pd(xy(x[k]), xy(previous[k])));
+      lo_z[side] = _mm_min_pd(lo_z[side], _mm_min_pd(z(x[k]), z(previous[k])));
+      hi_z[side] = _mm_max_pd(hi_z[side], _mm_max_pd(z(x[k]), z(previous[k])));
+    }
+  }
+  const __m128d limit = _mm_set1_pd(thickness);
+  const __m128d apart_xy = _mm_or_pd(_mm_cmpgt_pd(_mm_sub_pd(lo_xy[0], hi_xy[1]), limit),
+                                     _mm_cmpgt_pd(_mm_sub_pd(lo_xy[1], hi_xy[0]), limit));
+  const __m128d apart_z = _mm_or_pd(_mm_cmpgt_pd(_mm_sub_pd(lo_z[0], hi_z[1]), limit),
+                                    _mm_cmpgt_pd(_mm_sub_pd(lo_z[1], hi_z[0]), limit));
+  return (_mm_movemask_pd(apart_xy) | (_mm_movemask_pd(apart_z) & 1)) != 0;
+}
+#else
 bool sweptBoxesApart(const Vec3* const x[4], const Vec3* const previous[4], int split, double thickness) {
   Vec3 lo_a = x[0]->cwiseMin(*previous[0]), hi_a = x[0]->cwiseMax(*previous[0]);
   for (int k = 1; k < split; ++k) {
@@ -84,9 +112,9 @@ bool sweptBoxesApart(const Vec3* const x[4], const Vec3* const previous[4], int 
     lo_b = lo_b.cwiseMin(*x[k]).cwiseMin(*previous[k]);
     hi_b = hi_b.cwiseMax(*x[k]).cwiseMax(*previous[k]);
   }
-  return ((lo_a.array() - hi_b.array()).maxCoeff() > thickness) ||
-         ((lo_b.array() - hi_a.array()).maxCoeff() > thickness);
+  return ((lo_a - hi_b).array().maxCoeff() > thickness) || ((lo_b - hi_a).array().maxCoeff() > thickness);
 }
+#endif
 
 /// True when the line through p and q passes inside triangle (a, b, c) (the signs of the three tetrahedra's
 /// volumes agree, Ericson, "Real-Time Collision Detection", 5.3.4); with p and q on opposite sides of its plane
@@ -268,6 +296,8 @@ namespace {
 
 using kernel::Lanes;
 
+#if !(SBD_CLOTH_SIMD && \
+      defined(__SSE2__))  // the four-lane form of MotionBox's operations (x86-64: SSE2 below)
 SBD_CLOTH_ALWAYS_INLINE inline Lanes loadLanes(const double* p) {
   Lanes v;
   std::memcpy(&v, p, sizeof v);
@@ -276,43 +306,6 @@ SBD_CLOTH_ALWAYS_INLINE inline Lanes loadLanes(const double* p) {
 SBD_CLOTH_ALWAYS_INLINE inline void storeLanes(double* p, const Lanes& v) { std::memcpy(p, &v, sizeof v); }
 // std::min and std::max lane by lane, which is what Eigen's cwiseMin, cwiseMax and Array::min(scalar) compute
 // (b < a ? b : a): the boxes are those of the former Eigen code to the bit.
-#if SBD_CLOTH_SIMD && defined(__SSE2__)
-// On x86-64 as SSE2 instructions on the two halves of the four lanes: MINPD (x, y) is x < y ? x : y and MAXPD
-// (x, y) is x > y ? x : y, NaN and signed zeros included, which is the select below with its operands
-// swapped. GCC compiles the select on vector types into compare-and-blend sequences and a comparison's lanes
-// into extractions one by one: the motion boxes' tests took about twice the instructions (callgrind, the 100
-// x 100 corner fall).
-struct LaneHalves {
-  __m128d low, high;
-};
-SBD_CLOTH_ALWAYS_INLINE inline LaneHalves halvesOf(const Lanes& v) {
-  LaneHalves h;
-  std::memcpy(&h, &v, sizeof h);
-  return h;
-}
-SBD_CLOTH_ALWAYS_INLINE inline Lanes joined(__m128d low, __m128d high) {
-  const LaneHalves h = {low, high};
-  Lanes v;
-  std::memcpy(&v, &h, sizeof v);
-  return v;
-}
-SBD_CLOTH_ALWAYS_INLINE inline Lanes minLanes(const Lanes& a, const Lanes& b) {
-  const LaneHalves x = halvesOf(a), y = halvesOf(b);
-  return joined(_mm_min_pd(y.low, x.low), _mm_min_pd(y.high, x.high));
-}
-SBD_CLOTH_ALWAYS_INLINE inline Lanes maxLanes(const Lanes& a, const Lanes& b) {
-  const LaneHalves x = halvesOf(a), y = halvesOf(b);
-  return joined(_mm_max_pd(y.low, x.low), _mm_max_pd(y.high, x.high));
-}
-/// Whether any lane of a or of b is > 0 (one mask for both).
-SBD_CLOTH_ALWAYS_INLINE inline bool anyPositive(const Lanes& a, const Lanes& b) {
-  const LaneHalves x = halvesOf(a), y = halvesOf(b);
-  const __m128d zero = _mm_setzero_pd();
-  const __m128d positive = _mm_or_pd(_mm_or_pd(_mm_cmpgt_pd(x.low, zero), _mm_cmpgt_pd(x.high, zero)),
-                                     _mm_or_pd(_mm_cmpgt_pd(y.low, zero), _mm_cmpgt_pd(y.high, zero)));
-  return _mm_movemask_pd(positive) != 0;
-}
-#else
 SBD_CLOTH_ALWAYS_INLINE inline Lanes minLanes(const Lanes& a, const Lanes& b) {
   return kernel::select(b < a, b, a);
 }
@@ -357,6 +350,47 @@ SelfCollision::MotionBox SelfCollision::MotionBox::of(const Vec3& lo, const Vec3
 }
 
 // Inline here: every use is in this file, and apart() is the broad phase's most frequent test.
+#if SBD_CLOTH_SIMD && defined(__SSE2__)
+// On x86-64, SSE2 instructions on the two halves of each bound, loaded and stored in place: MINPD (x, y) is
+// x < y ? x : y and MAXPD (x, y) is x > y ? x : y, NaN and signed zeros included, i.e. minLanes() and
+// maxLanes() below with their operands swapped, and one MOVMSKPD tells whether any lane is positive. GCC
+// compiles the select on vector types into compare-and-blend sequences, and a comparison's lanes into
+// extractions one by one: the motion boxes' tests took about twice the instructions (callgrind, the 100 x 100
+// corner fall; docs/results.md).
+SBD_CLOTH_ALWAYS_INLINE inline void SelfCollision::MotionBox::add(const MotionBox& other) {
+  for (int half = 0; half < kernel::kLanes; half += 2) {
+    _mm_store_pd(lo + half, _mm_min_pd(_mm_load_pd(other.lo + half), _mm_load_pd(lo + half)));
+    _mm_store_pd(hi + half, _mm_max_pd(_mm_load_pd(other.hi + half), _mm_load_pd(hi + half)));
+    _mm_store_pd(linear_lo + half,
+                 _mm_min_pd(_mm_load_pd(other.linear_lo + half), _mm_load_pd(linear_lo + half)));
+    _mm_store_pd(linear_hi + half,
+                 _mm_max_pd(_mm_load_pd(other.linear_hi + half), _mm_load_pd(linear_hi + half)));
+    _mm_store_pd(quadratic_lo + half,
+                 _mm_min_pd(_mm_load_pd(other.quadratic_lo + half), _mm_load_pd(quadratic_lo + half)));
+    _mm_store_pd(quadratic_hi + half,
+                 _mm_max_pd(_mm_load_pd(other.quadratic_hi + half), _mm_load_pd(quadratic_hi + half)));
+  }
+}
+
+SBD_CLOTH_ALWAYS_INLINE inline bool SelfCollision::MotionBox::apart(const MotionBox& other) const {
+  const __m128d zero = _mm_setzero_pd();
+  __m128d positive = zero;
+  for (int half = 0; half < kernel::kLanes; half += 2) {
+    auto at = [half](const double* bound) { return _mm_load_pd(bound + half); };
+    // min(x, 0) as minLanes(x, 0) computes it: MINPD (0, x).
+    const __m128d closing_from_above =
+        _mm_add_pd(_mm_min_pd(zero, _mm_sub_pd(at(linear_lo), at(other.linear_hi))),
+                   _mm_min_pd(zero, _mm_sub_pd(at(quadratic_lo), at(other.quadratic_hi))));
+    const __m128d closing_from_below =
+        _mm_add_pd(_mm_min_pd(zero, _mm_sub_pd(at(other.linear_lo), at(linear_hi))),
+                   _mm_min_pd(zero, _mm_sub_pd(at(other.quadratic_lo), at(quadratic_hi))));
+    const __m128d above = _mm_add_pd(_mm_sub_pd(at(lo), at(other.hi)), closing_from_above);
+    const __m128d below = _mm_add_pd(_mm_sub_pd(at(other.lo), at(hi)), closing_from_below);
+    positive = _mm_or_pd(positive, _mm_or_pd(_mm_cmpgt_pd(above, zero), _mm_cmpgt_pd(below, zero)));
+  }
+  return _mm_movemask_pd(positive) != 0;
+}
+#else
 SBD_CLOTH_ALWAYS_INLINE inline void SelfCollision::MotionBox::add(const MotionBox& other) {
   storeLanes(lo, minLanes(loadLanes(lo), loadLanes(other.lo)));
   storeLanes(hi, maxLanes(loadLanes(hi), loadLanes(other.hi)));
@@ -375,6 +409,7 @@ SBD_CLOTH_ALWAYS_INLINE inline bool SelfCollision::MotionBox::apart(const Motion
   return anyPositive((loadLanes(lo) - loadLanes(other.hi)) + closing_from_above,
                      (loadLanes(other.lo) - loadLanes(hi)) + closing_from_below);
 }
+#endif
 
 // --- the stage ----------------------------------------------------------------------------------------------
 
