@@ -112,7 +112,8 @@ bool sweptBoxesApart(const Vec3* const x[4], const Vec3* const previous[4], int 
     lo_b = lo_b.cwiseMin(*x[k]).cwiseMin(*previous[k]);
     hi_b = hi_b.cwiseMax(*x[k]).cwiseMax(*previous[k]);
   }
-  return ((lo_a - hi_b).array().maxCoeff() > thickness) || ((lo_b - hi_a).array().maxCoeff() > thickness);
+  return ((lo_a.array() - hi_b.array()).maxCoeff() > thickness) ||
+         ((lo_b.array() - hi_a.array()).maxCoeff() > thickness);
 }
 #endif
 
@@ -296,8 +297,8 @@ namespace {
 
 using kernel::Lanes;
 
-#if !(SBD_CLOTH_SIMD && \
-      defined(__SSE2__))  // the four-lane form of MotionBox's operations (x86-64: SSE2 below)
+// The four-lane form of MotionBox's operations, for targets without SSE2 (x86-64 has its own below).
+#if !(SBD_CLOTH_SIMD && defined(__SSE2__))
 SBD_CLOTH_ALWAYS_INLINE inline Lanes loadLanes(const double* p) {
   Lanes v;
   std::memcpy(&v, p, sizeof v);
