@@ -77,7 +77,12 @@ target_include_directories(sbd_cloth_core PUBLIC include)
 target_link_libraries(sbd_cloth_core PRIVATE tinyobjloader::tinyobjloader assimp::assimp TBB::tbb)
 # -fno-math-errno: sqrt in the kernels' lanes compiles to one vector instruction instead of a call per lane that
 # may set errno (nothing here reads errno; the results are the same, sqrt is correctly rounded either way).
-target_compile_options(sbd_cloth_core PRIVATE ${SBD_CLOTH_WARNINGS} -fno-math-errno)
+# -ffp-contract=off: no multiply-add is fused unless the source says so. GCC fuses a * b + c into one FMA
+# wherever the target has it, i.e. in the kernels' x86-64-v3 and v4 clones but not in the plain x86-64 one,
+# so the same cloth moved differently on CPUs with and without AVX2 (and on aarch64, which always has FMA);
+# which product of a sum it fuses also changed with the shape of the code. Off, every machine computes each
+# kernel lane as the reference kernels do (the 100 x 100 step is about 3 % slower, docs/results.md "Speed").
+target_compile_options(sbd_cloth_core PRIVATE ${SBD_CLOTH_WARNINGS} -fno-math-errno -ffp-contract=off)
 target_compile_definitions(sbd_cloth_core PRIVATE ${SBD_CLOTH_SIMD_DEFINITION})
 
 # Benchmark of the core solver against Bullet's btSoftBody (timings live here, never in tests).
@@ -166,6 +171,8 @@ if(CATKIN_ENABLE_TESTING)
   foreach(kernel_test test_strain_triangle test_bending)
     target_include_directories(${kernel_test} PRIVATE src/core)
     target_compile_definitions(${kernel_test} PRIVATE ${SBD_CLOTH_SIMD_DEFINITION})
+    # As the core (the spring batch is compared with the reference kernel to the bit).
+    target_compile_options(${kernel_test} PRIVATE -fno-math-errno -ffp-contract=off)
   endforeach()
 
   # The benchmark runs and reports both engines in its JSON format (a smoke test: timings are not checked).

@@ -1,12 +1,14 @@
-// Four vertex-disjoint SBD triangles solved at once: the solver's hot loop. Private to src/core: the GCC
+// Eight vertex-disjoint SBD triangles solved at once: the solver's hot loop. Private to src/core: the GCC
 // vector types must not reach the public headers (their calling convention differs with and without AVX).
 //
 // Solving one triangle's three Green-strain constraints is a chain of dependent operations (each constraint
-// reads the corrections of the previous, each has a division), and neighbouring triangles share vertices, so
-// a one-triangle-at-a-time sweep waits on latency rather than computing. Four triangles that share no vertex
-// (same colour of a greedy colouring) are independent: computed in four lanes of a GCC/Clang vector type they
-// run as two SSE2 chains (or one AVX chain) side by side. The arithmetic per lane is exactly that of
-// solveStrainTriangle() with normalized = false (strain_triangle.h), which the tests compare it against.
+// reads the corrections of the previous, each has a square root or a division), and neighbouring triangles
+// share vertices, so a one-triangle-at-a-time sweep waits on latency rather than computing. Triangles that
+// share no vertex (same colour of a greedy colouring) are independent: eight of them in the lanes of two
+// four-double GCC/Clang vectors run as two AVX chains (or four SSE2 chains) side by side. Per lane these are
+// the constraints and updates of solveStrainTriangle() with normalized = false (strain_triangle.h), with the
+// gradients' norms factored as below, which the tests compare it against (to 1e-12: the factoring rounds
+// differently).
 //
 // Written out so that nothing is recomputed: a stretch constraint's gradients are multiples of one vector f_i
 // (grad_1 = 2 q0 f_i, grad_2 = 2 q1 f_i, grad_0 = -(grad_1 + grad_2), with (q0, q1) the column i of Q^-1), so
@@ -20,6 +22,7 @@
 #endif
 
 #include <cmath>
+#include <cstddef>
 
 // Forces the kernel's helpers and lambdas inline: with SIMD they pass vector types, whose calling convention
 // must never cross a function boundary (compiled once with AVX and once without).
@@ -41,23 +44,75 @@
 namespace sbd_cloth {
 namespace kernel {
 
-constexpr int kLanes = 4;
+constexpr int kLanes = 8;
 
 #if SBD_CLOTH_SIMD
-/// Four doubles; element-wise arithmetic, compiled to whatever SIMD the target has (SSE2 on any x86-64).
-using Lanes = double __attribute__((vector_size(kLanes * sizeof(double)), aligned(kLanes * sizeof(double))));
-/// Lane-wise a where mask, else b (mask: a comparison of Lanes).
-template <typename Mask>
+/// Four doubles in one GCC/Clang vector: SSE2 (two registers) on any x86-64, one AVX register on x86-64-v3.
+using Quad = double __attribute__((vector_size(4 * sizeof(double)), aligned(4 * sizeof(double))));
+/// A comparison of Quads: all bits set in the lanes where it holds.
+using QuadBits = decltype(Quad{} < Quad{});
+
+/// Eight lanes as two Quads, each operation written out for both halves in turn: two independent dependency
+/// chains side by side. One triangle's strain constraints (or one spring) are a chain of square roots and
+/// divisions, so one Quad of them waits on latency; the second half fills the wait (the 100 x 100 step's
+/// strain kernel 29 % and spring kernel 11 % faster than with one Quad, docs/results.md "Speed"). Not a single
+/// eight-double vector: GCC 12 compiles its comparisons lane by lane (scalar compares and mask moves, 1.5x
+/// slower). Not a loop over the halves either, nor three or four Quads: each was slower on this machine.
+struct Lanes {
+  Quad half[2];
+  SBD_CLOTH_ALWAYS_INLINE double operator[](int lane) const { return half[lane >> 2][lane & 3]; }
+  /// Clang binds no reference to a vector's element, so lanes are written through this.
+  SBD_CLOTH_ALWAYS_INLINE void set(int lane, double value) { half[lane >> 2][lane & 3] = value; }
+};
+struct Mask {
+  QuadBits half[2];
+};
+static_assert(kLanes == 8, "Lanes are two Quads");
+#define SBD_CLOTH_LANE_OPERATOR(op, Result, A, a_at, B, b_at)                        \
+  SBD_CLOTH_ALWAYS_INLINE inline Result operator op(const A& a, const B& b) {         \
+    constexpr int q0 = 0, q1 = 1;                                                    \
+    return {{a_at(q0) op b_at(q0), a_at(q1) op b_at(q1)}};                           \
+  }
+#define SBD_CLOTH_QUAD(i) .half[i]
+#define SBD_CLOTH_SCALAR(i)
+SBD_CLOTH_LANE_OPERATOR(+, Lanes, Lanes, a SBD_CLOTH_QUAD, Lanes, b SBD_CLOTH_QUAD)
+SBD_CLOTH_LANE_OPERATOR(-, Lanes, Lanes, a SBD_CLOTH_QUAD, Lanes, b SBD_CLOTH_QUAD)
+SBD_CLOTH_LANE_OPERATOR(*, Lanes, Lanes, a SBD_CLOTH_QUAD, Lanes, b SBD_CLOTH_QUAD)
+SBD_CLOTH_LANE_OPERATOR(/, Lanes, Lanes, a SBD_CLOTH_QUAD, Lanes, b SBD_CLOTH_QUAD)
+SBD_CLOTH_LANE_OPERATOR(*, Lanes, double, a SBD_CLOTH_SCALAR, Lanes, b SBD_CLOTH_QUAD)
+SBD_CLOTH_LANE_OPERATOR(<, Mask, Lanes, a SBD_CLOTH_QUAD, Lanes, b SBD_CLOTH_QUAD)
+SBD_CLOTH_LANE_OPERATOR(>, Mask, Lanes, a SBD_CLOTH_QUAD, Lanes, b SBD_CLOTH_QUAD)
+SBD_CLOTH_LANE_OPERATOR(>, Mask, Lanes, a SBD_CLOTH_QUAD, double, b SBD_CLOTH_SCALAR)
+SBD_CLOTH_LANE_OPERATOR(&, Mask, Mask, a SBD_CLOTH_QUAD, Mask, b SBD_CLOTH_QUAD)
+SBD_CLOTH_LANE_OPERATOR(|, Mask, Mask, a SBD_CLOTH_QUAD, Mask, b SBD_CLOTH_QUAD)
+#undef SBD_CLOTH_LANE_OPERATOR
+#undef SBD_CLOTH_QUAD
+#undef SBD_CLOTH_SCALAR
+SBD_CLOTH_ALWAYS_INLINE inline Lanes operator-(const Lanes& a) { return {{-a.half[0], -a.half[1]}}; }
+SBD_CLOTH_ALWAYS_INLINE inline Lanes& operator+=(Lanes& a, const Lanes& b) { return a = a + b; }
+/// Lane-wise a where mask, else b.
 SBD_CLOTH_ALWAYS_INLINE inline Lanes select(const Mask& mask, const Lanes& a, const Lanes& b) {
-  return mask ? a : b;
+  return {{mask.half[0] ? a.half[0] : b.half[0], mask.half[1] ? a.half[1] : b.half[1]}};
+}
+/// Every lane s.
+SBD_CLOTH_ALWAYS_INLINE inline Lanes broadcast(double s) {
+  const Quad quad = {s, s, s, s};
+  return {{quad, quad}};
+}
+/// std::sqrt lane by lane (one SQRTPD per half with -fno-math-errno).
+SBD_CLOTH_ALWAYS_INLINE inline Lanes sqrt(const Lanes& a) {
+  Lanes r = a;
+  for (Quad& quad : r.half)
+    for (int lane = 0; lane < 4; ++lane) quad[lane] = std::sqrt(quad[lane]);
+  return r;
 }
 #else
-// Portable build (CMake option SBD_CLOTH_SIMD=OFF): the same four lanes as plain arrays with the same
+// Portable build (CMake option SBD_CLOTH_SIMD=OFF): the same eight lanes as plain arrays with the same
 // element-wise arithmetic in the same order, for compilers without GCC vector extensions.
 struct Lanes {
   double lane[kLanes];
-  double& operator[](int i) { return lane[i]; }
   double operator[](int i) const { return lane[i]; }
+  void set(int i, double value) { lane[i] = value; }
 };
 struct Mask {
   bool lane[kLanes];
@@ -68,7 +123,11 @@ inline Lanes map(const Lanes& a, const Lanes& b, F f) {
   for (int i = 0; i < kLanes; ++i) r.lane[i] = f(a.lane[i], b.lane[i]);
   return r;
 }
-inline Lanes broadcast(double s) { return {{s, s, s, s}}; }
+inline Lanes broadcast(double s) {
+  Lanes r;
+  for (double& lane : r.lane) lane = s;
+  return r;
+}
 inline Lanes operator+(const Lanes& a, const Lanes& b) {
   return map(a, b, [](double x, double y) { return x + y; });
 }
@@ -111,6 +170,11 @@ inline Lanes select(const Mask& mask, const Lanes& a, const Lanes& b) {
   for (int i = 0; i < kLanes; ++i) r.lane[i] = mask.lane[i] ? a.lane[i] : b.lane[i];
   return r;
 }
+inline Lanes sqrt(const Lanes& a) {
+  Lanes r;
+  for (int i = 0; i < kLanes; ++i) r.lane[i] = std::sqrt(a.lane[i]);
+  return r;
+}
 #endif
 
 struct L3 {
@@ -129,6 +193,25 @@ SBD_CLOTH_ALWAYS_INLINE inline Lanes dot(const L3& a, const L3& b) {
   return a.x * b.x + a.y * b.y + a.z * b.z;
 }
 
+/// Lane k = base[stride * index[k]]. Each half is one vector initializer, so that the compiler inserts the
+/// values into registers: filled lane by lane, GCC stored each pair of lanes to the stack and loaded the whole
+/// vector back, a store-forwarding stall per vector (the strain kernel took 14 % longer, docs/results.md
+/// "Speed").
+SBD_CLOTH_ALWAYS_INLINE inline Lanes gather(const double* base, std::size_t stride, const VertexIndex* index) {
+  auto at = [&](int lane) SBD_CLOTH_ALWAYS_INLINE { return base[stride * static_cast<std::size_t>(index[lane])]; };
+#if SBD_CLOTH_SIMD
+  return {{Quad{at(0), at(1), at(2), at(3)}, Quad{at(4), at(5), at(6), at(7)}}};
+#else
+  Lanes r;
+  for (int lane = 0; lane < kLanes; ++lane) r.set(lane, at(lane));
+  return r;
+#endif
+}
+/// The three coordinates of the vertices index[0, kLanes) of a flat array of 3 doubles per vertex.
+SBD_CLOTH_ALWAYS_INLINE inline L3 gather3(const double* base, const VertexIndex* index) {
+  return {gather(base, 3, index), gather(base + 1, 3, index), gather(base + 2, 3, index)};
+}
+
 }  // namespace kernel
 
 /// The XPBD multipliers of a batch's three constraints (wrapped so containers keep the 32-byte alignment).
@@ -136,27 +219,27 @@ struct BatchLambda {
   kernel::Lanes constraint[3];
 };
 
-/// Rest data of up to four vertex-disjoint triangles, lane by lane. Unused lanes (count < 4) hold a copy of
-/// lane 0's rest data and are never written back.
+/// Rest data of up to kLanes vertex-disjoint triangles, lane by lane. Unused lanes (count < kLanes) hold a copy
+/// of lane 0's rest data and are never written back.
 struct GreenStrainBatch {
   kernel::Lanes q00, q01, q10, q11;         ///< entries of Q^-1 per lane, 1/m
   kernel::Lanes inverse_rest_area;          ///< 1/m^2
   VertexIndex vertices[3][kernel::kLanes];  ///< [corner][lane]
-  int count = 0;                            ///< lanes in use, 1..4
+  int count = 0;                            ///< lanes in use, 1..kLanes
 };
 
-/// Packs up to four triangles (which must share no vertex) into a batch.
+/// Packs up to kLanes triangles (which must share no vertex) into a batch.
 inline GreenStrainBatch makeGreenStrainBatch(const StrainTriangleRest* const triangles[], int count) {
   GreenStrainBatch batch;
   batch.count = count;
   for (int lane = 0; lane < kernel::kLanes; ++lane) {
     const int source = lane < count ? lane : 0;
     const StrainTriangleRest& tri = *triangles[source];
-    batch.q00[lane] = tri.inverse_q(0, 0);
-    batch.q01[lane] = tri.inverse_q(0, 1);
-    batch.q10[lane] = tri.inverse_q(1, 0);
-    batch.q11[lane] = tri.inverse_q(1, 1);
-    batch.inverse_rest_area[lane] = tri.inverse_rest_area;
+    batch.q00.set(lane, tri.inverse_q(0, 0));
+    batch.q01.set(lane, tri.inverse_q(0, 1));
+    batch.q10.set(lane, tri.inverse_q(1, 0));
+    batch.q11.set(lane, tri.inverse_q(1, 1));
+    batch.inverse_rest_area.set(lane, tri.inverse_rest_area);
     for (int k = 0; k < 3; ++k) batch.vertices[k][lane] = tri.vertices[k];
   }
   return batch;
@@ -192,29 +275,20 @@ SBD_CLOTH_ALWAYS_INLINE inline void solveGreenStrainBatch(const GreenStrainBatch
   L3 x[3], v[3] = {};
   Lanes w[3];
   for (int k = 0; k < 3; ++k) {
-    for (int lane = 0; lane < kernel::kLanes; ++lane) {
-      const VertexIndex vertex = batch.vertices[k][lane];
-      const double* p = positions + 3 * static_cast<std::size_t>(vertex);
-      x[k].x[lane] = p[0];
-      x[k].y[lane] = p[1];
-      x[k].z[lane] = p[2];
-      // Unused lanes get w = 0: they compute, but move nothing and are never stored.
-      w[k][lane] = lane < count ? inverse_masses[vertex] : 0.0;
-      if (kDamped) {
-        const double* q = previous + 3 * static_cast<std::size_t>(vertex);
-        v[k].x[lane] = q[0];
-        v[k].y[lane] = q[1];
-        v[k].z[lane] = q[2];
-      }
-    }
+    x[k] = kernel::gather3(positions, batch.vertices[k]);
+    w[k] = kernel::gather(inverse_masses, 1, batch.vertices[k]);
+    if (kDamped) v[k] = kernel::gather3(previous, batch.vertices[k]);
   }
+  // Unused lanes get w = 0: they compute, but move nothing and are never stored.
+  for (int k = 0; k < 3; ++k)
+    for (int lane = count; lane < kernel::kLanes; ++lane) w[k].set(lane, 0.0);
   bool any_held = false;
   for (int lane = 0; lane < count; ++lane)
     any_held |= w[0][lane] == 0.0 || w[1][lane] == 0.0 || w[2][lane] == 0.0;
   L3 impulse[3] = {};
 
-  const Lanes zero = {0.0, 0.0, 0.0, 0.0};
-  const Lanes one = {1.0, 1.0, 1.0, 1.0};
+  const Lanes zero = kernel::broadcast(0.0);
+  const Lanes one = kernel::broadcast(1.0);
   auto delta_lambda = [&](int c, const Lanes& value, const Lanes& weighted_gradient, const Lanes& rate,
                           double alpha_tilde_per_area, double gamma_per_area) SBD_CLOTH_ALWAYS_INLINE {
     const Lanes alpha_tilde = alpha_tilde_per_area * batch.inverse_rest_area;
@@ -247,8 +321,7 @@ SBD_CLOTH_ALWAYS_INLINE inline void solveGreenStrainBatch(const GreenStrainBatch
   auto stretch = [&](int c, const Lanes& q0, const Lanes& q1) SBD_CLOTH_ALWAYS_INLINE {
     const L3 f = q0 * (x[1] - x[0]) + q1 * (x[2] - x[0]);
     const Lanes f_squared = kernel::dot(f, f);
-    Lanes length = f_squared;  // every lane overwritten below
-    for (int lane = 0; lane < kernel::kLanes; ++lane) length[lane] = std::sqrt(f_squared[lane]);
+    const Lanes length = kernel::sqrt(f_squared);
     const auto compressed = f_squared < one;
     const Lanes two = one + one;
     // A collapsed axis (length ~ 0) has no direction: scale 0 makes the constraint unsolvable there.
@@ -303,9 +376,7 @@ SBD_CLOTH_ALWAYS_INLINE inline void solveGreenStrainBatch(const GreenStrainBatch
     for (int lane = 0; lane < count; ++lane)
       any_below |= ratio_squared[lane] < substep.area_floor * substep.area_floor;
     if (any_below) {
-      Lanes twice_area = twice_area_squared;  // every lane overwritten below
-      for (int lane = 0; lane < kernel::kLanes; ++lane)
-        twice_area[lane] = std::sqrt(twice_area_squared[lane]);
+      const Lanes twice_area = kernel::sqrt(twice_area_squared);
       const Lanes scale = kernel::select(det < zero, zero - det, det);
       const Lanes floor = substep.area_floor * one;
       const Lanes value = scale * twice_area - floor;

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "box_pairs.h"
-#include "green_strain_batch.h"  // kernel::Lanes: four doubles, with the portable fallback
+#include "green_strain_batch.h"  // SBD_CLOTH_ALWAYS_INLINE
 
 #if SBD_CLOTH_SIMD && defined(__SSE2__)
 #include <emmintrin.h>
@@ -295,32 +295,9 @@ bool solveEdgeEdgeContact(Vec3* const x[4], const Vec3* const previous[4], const
 
 namespace {
 
-using kernel::Lanes;
+/// The doubles of a motion box's bound (self_collision.h: x, y, z and a lane that stays 0).
+constexpr int kBoundLanes = 4;
 
-// The four-lane form of MotionBox's operations, for targets without SSE2 (x86-64 has its own below).
-#if !(SBD_CLOTH_SIMD && defined(__SSE2__))
-SBD_CLOTH_ALWAYS_INLINE inline Lanes loadLanes(const double* p) {
-  Lanes v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-SBD_CLOTH_ALWAYS_INLINE inline void storeLanes(double* p, const Lanes& v) { std::memcpy(p, &v, sizeof v); }
-// std::min and std::max lane by lane, which is what Eigen's cwiseMin, cwiseMax and Array::min(scalar) compute
-// (b < a ? b : a): the boxes are those of the former Eigen code to the bit.
-SBD_CLOTH_ALWAYS_INLINE inline Lanes minLanes(const Lanes& a, const Lanes& b) {
-  return kernel::select(b < a, b, a);
-}
-SBD_CLOTH_ALWAYS_INLINE inline Lanes maxLanes(const Lanes& a, const Lanes& b) {
-  return kernel::select(a < b, b, a);
-}
-/// Whether any lane of a or of b is > 0.
-SBD_CLOTH_ALWAYS_INLINE inline bool anyPositive(const Lanes& a, const Lanes& b) {
-  for (int lane = 0; lane < kernel::kLanes; ++lane) {
-    if (a[lane] > 0.0 || b[lane] > 0.0) return true;
-  }
-  return false;
-}
-#endif
 void storeVec3(double* p, const Vec3& v) {
   p[0] = v.x();
   p[1] = v.y();
@@ -353,13 +330,13 @@ SelfCollision::MotionBox SelfCollision::MotionBox::of(const Vec3& lo, const Vec3
 // Inline here: every use is in this file, and apart() is the broad phase's most frequent test.
 #if SBD_CLOTH_SIMD && defined(__SSE2__)
 // On x86-64, SSE2 instructions on the two halves of each bound, loaded and stored in place: MINPD (x, y) is
-// x < y ? x : y and MAXPD (x, y) is x > y ? x : y, NaN and signed zeros included, i.e. minLanes() and
-// maxLanes() below with their operands swapped, and one MOVMSKPD tells whether any lane is positive. GCC
-// compiles the select on vector types into compare-and-blend sequences, and a comparison's lanes into
+// x < y ? x : y and MAXPD (x, y) is x > y ? x : y, NaN and signed zeros included, i.e. the portable form's
+// selects below with their operands swapped, and one MOVMSKPD tells whether any lane is positive. GCC
+// compiled the select on vector types into compare-and-blend sequences, and a comparison's lanes into
 // extractions one by one: the motion boxes' tests took about twice the instructions (callgrind, the 100 x 100
 // corner fall; docs/results.md).
 SBD_CLOTH_ALWAYS_INLINE inline void SelfCollision::MotionBox::add(const MotionBox& other) {
-  for (int half = 0; half < kernel::kLanes; half += 2) {
+  for (int half = 0; half < kBoundLanes; half += 2) {
     _mm_store_pd(lo + half, _mm_min_pd(_mm_load_pd(other.lo + half), _mm_load_pd(lo + half)));
     _mm_store_pd(hi + half, _mm_max_pd(_mm_load_pd(other.hi + half), _mm_load_pd(hi + half)));
     _mm_store_pd(linear_lo + half,
@@ -376,9 +353,9 @@ SBD_CLOTH_ALWAYS_INLINE inline void SelfCollision::MotionBox::add(const MotionBo
 SBD_CLOTH_ALWAYS_INLINE inline bool SelfCollision::MotionBox::apart(const MotionBox& other) const {
   const __m128d zero = _mm_setzero_pd();
   __m128d positive = zero;
-  for (int half = 0; half < kernel::kLanes; half += 2) {
+  for (int half = 0; half < kBoundLanes; half += 2) {
     auto at = [half](const double* bound) { return _mm_load_pd(bound + half); };
-    // min(x, 0) as minLanes(x, 0) computes it: MINPD (0, x).
+    // min(x, 0) as the portable closing() computes it (0 < x ? 0 : x): MINPD (0, x).
     const __m128d closing_from_above =
         _mm_add_pd(_mm_min_pd(zero, _mm_sub_pd(at(linear_lo), at(other.linear_hi))),
                    _mm_min_pd(zero, _mm_sub_pd(at(quadratic_lo), at(other.quadratic_hi))));
@@ -392,23 +369,32 @@ SBD_CLOTH_ALWAYS_INLINE inline bool SelfCollision::MotionBox::apart(const Motion
   return _mm_movemask_pd(positive) != 0;
 }
 #else
+// The portable form, lane by lane: std::min and std::max as Eigen's cwiseMin, cwiseMax and Array::min(scalar)
+// compute them (b < a ? b : a), so that the boxes are those of the former Eigen code to the bit.
 SBD_CLOTH_ALWAYS_INLINE inline void SelfCollision::MotionBox::add(const MotionBox& other) {
-  storeLanes(lo, minLanes(loadLanes(lo), loadLanes(other.lo)));
-  storeLanes(hi, maxLanes(loadLanes(hi), loadLanes(other.hi)));
-  storeLanes(linear_lo, minLanes(loadLanes(linear_lo), loadLanes(other.linear_lo)));
-  storeLanes(linear_hi, maxLanes(loadLanes(linear_hi), loadLanes(other.linear_hi)));
-  storeLanes(quadratic_lo, minLanes(loadLanes(quadratic_lo), loadLanes(other.quadratic_lo)));
-  storeLanes(quadratic_hi, maxLanes(loadLanes(quadratic_hi), loadLanes(other.quadratic_hi)));
+  auto grow = [](double* lower, double* upper, const double* other_lower, const double* other_upper) {
+    for (int lane = 0; lane < kBoundLanes; ++lane) {
+      lower[lane] = other_lower[lane] < lower[lane] ? other_lower[lane] : lower[lane];
+      upper[lane] = upper[lane] < other_upper[lane] ? other_upper[lane] : upper[lane];
+    }
+  };
+  grow(lo, hi, other.lo, other.hi);
+  grow(linear_lo, linear_hi, other.linear_lo, other.linear_hi);
+  grow(quadratic_lo, quadratic_hi, other.quadratic_lo, other.quadratic_hi);
 }
 
 SBD_CLOTH_ALWAYS_INLINE inline bool SelfCollision::MotionBox::apart(const MotionBox& other) const {
-  const Lanes zero = {};
-  const Lanes closing_from_above = minLanes(loadLanes(linear_lo) - loadLanes(other.linear_hi), zero) +
-                                   minLanes(loadLanes(quadratic_lo) - loadLanes(other.quadratic_hi), zero);
-  const Lanes closing_from_below = minLanes(loadLanes(other.linear_lo) - loadLanes(linear_hi), zero) +
-                                   minLanes(loadLanes(other.quadratic_lo) - loadLanes(quadratic_hi), zero);
-  return anyPositive((loadLanes(lo) - loadLanes(other.hi)) + closing_from_above,
-                     (loadLanes(other.lo) - loadLanes(hi)) + closing_from_below);
+  auto closing = [](double gap) { return 0.0 < gap ? 0.0 : gap; };  // min(gap, 0)
+  for (int lane = 0; lane < kBoundLanes; ++lane) {
+    const double closing_from_above =
+        closing(linear_lo[lane] - other.linear_hi[lane]) + closing(quadratic_lo[lane] - other.quadratic_hi[lane]);
+    const double closing_from_below =
+        closing(other.linear_lo[lane] - linear_hi[lane]) + closing(other.quadratic_lo[lane] - quadratic_hi[lane]);
+    if ((lo[lane] - other.hi[lane]) + closing_from_above > 0.0 ||
+        (other.lo[lane] - hi[lane]) + closing_from_below > 0.0)
+      return true;
+  }
+  return false;
 }
 #endif
 

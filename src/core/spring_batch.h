@@ -1,4 +1,4 @@
-// Four vertex-disjoint distance springs solved at once, in the SIMD lanes of green_strain_batch.h: the
+// Eight vertex-disjoint distance springs solved at once, in the SIMD lanes of green_strain_batch.h: the
 // spring stage's hot loop (the k-ring springs of Kim 2023 are most of a lod step's constraints).
 //
 // The arithmetic per lane is that of solveDistanceSpring() (bending_kernels.h; Mueller et al. 2007 section
@@ -17,36 +17,47 @@
 
 namespace sbd_cloth {
 
-/// Rest data of up to four springs of a SpringNetwork that share no vertex and have no held end, lane by
-/// lane, in 72 bytes: a spring's compliance is the network's scale times its rest length squared
+/// Rest data of up to eight springs of a SpringNetwork that share no vertex and have no held end, lane by
+/// lane, in 136 bytes (17 a spring): a spring's compliance is the network's scale times its rest length squared
 /// (SpringNetwork::complianceScale()), so it is computed in the kernel, in the same order of operations,
-/// instead of stored (the former 160-byte batch with aligned lanes of compliance and tension-only flags was
-/// 58 MB at 250 x 250). Unused lanes (count < 4) repeat lane 0 and are never written back.
+/// instead of stored (the former 160-byte batch of four with aligned lanes of compliance and tension-only
+/// flags was 58 MB at 250 x 250). Unused lanes (count < kLanes) repeat lane 0 and are never written back.
 struct SpringBatch {
   double rest_length[kernel::kLanes];  ///< m
   VertexIndex a[kernel::kLanes], b[kernel::kLanes];
   std::uint8_t count = 0;
-  std::uint8_t tension_only = 0;  ///< bit k set: lane k's spring is tension-only
+  std::uint8_t tension_only = 0;  ///< bit k set: lane k's spring is tension-only (kLanes <= 8)
 };
+
+static_assert(kernel::kLanes <= 8, "a batch's tension-only flags are the bits of one byte");
 
 /// XPBD multipliers of a batch (wrapped so containers keep the vector alignment).
 struct SpringBatchLambda {
   kernel::Lanes value;
 };
 
-/// The tension-only flags of a batch as lanes of 1 and 0, for each of the 16 values of its bits.
-struct TensionOnlyLanes {
-  kernel::Lanes value[16];
+/// The tension-only flags of four lanes as doubles 1 and 0, for each of the 16 values of their bits.
+struct alignas(32) TensionOnlyQuads {
+  double value[16][4];
 };
-inline const TensionOnlyLanes kTensionOnlyLanes = [] {
-  TensionOnlyLanes table;
+inline const TensionOnlyQuads kTensionOnlyQuads = [] {
+  TensionOnlyQuads table;
   for (unsigned bits = 0; bits < 16; ++bits)
-    for (int lane = 0; lane < kernel::kLanes; ++lane)
-      table.value[bits][lane] = (bits >> lane) & 1u ? 1.0 : 0.0;
+    for (int lane = 0; lane < 4; ++lane) table.value[bits][lane] = (bits >> lane) & 1u ? 1.0 : 0.0;
   return table;
 }();
 
-/// The batch of springs[0, count) (count 1 to 4) of one network.
+/// A batch's tension-only flags as lanes of 1 and 0 (a lookup per four lanes: no branch per lane).
+SBD_CLOTH_ALWAYS_INLINE inline kernel::Lanes tensionOnlyLanes(unsigned bits) {
+  kernel::Lanes lanes;
+  static_assert(sizeof(kernel::Lanes) == kernel::kLanes * sizeof(double), "Lanes are contiguous doubles");
+  for (int quad = 0; quad < kernel::kLanes / 4; ++quad)
+    std::memcpy(reinterpret_cast<double*>(&lanes) + 4 * quad, kTensionOnlyQuads.value[(bits >> (4 * quad)) & 15u],
+                4 * sizeof(double));
+  return lanes;
+}
+
+/// The batch of springs[0, count) (count 1 to kLanes) of one network.
 inline SpringBatch makeSpringBatch(const DistanceSpring springs[], int count) {
   SpringBatch batch;
   batch.count = static_cast<std::uint8_t>(count);
@@ -81,36 +92,23 @@ SBD_CLOTH_ALWAYS_INLINE inline void solveSpringBatch(const SpringBatch& batch, d
   Lanes rest_length;
   std::memcpy(&rest_length, batch.rest_length, sizeof rest_length);
   const Lanes compliance = compliance_scale * rest_length * rest_length;  // as SpringNetwork::compliance()
-  const Lanes tension_only = kTensionOnlyLanes.value[batch.tension_only & 15u];
-  L3 xa, xb, va = {}, vb = {};
-  Lanes wa, wb;
-  for (int lane = 0; lane < kernel::kLanes; ++lane) {
-    const auto a = static_cast<std::size_t>(batch.a[lane]);
-    const auto b = static_cast<std::size_t>(batch.b[lane]);
-    xa.x[lane] = positions[3 * a];
-    xa.y[lane] = positions[3 * a + 1];
-    xa.z[lane] = positions[3 * a + 2];
-    xb.x[lane] = positions[3 * b];
-    xb.y[lane] = positions[3 * b + 1];
-    xb.z[lane] = positions[3 * b + 2];
-    wa[lane] = inverse_masses[a];
-    wb[lane] = inverse_masses[b];
-    if (kDamped) {
-      va.x[lane] = previous[3 * a];
-      va.y[lane] = previous[3 * a + 1];
-      va.z[lane] = previous[3 * a + 2];
-      vb.x[lane] = previous[3 * b];
-      vb.y[lane] = previous[3 * b + 1];
-      vb.z[lane] = previous[3 * b + 2];
-    }
+  const Lanes tension_only = tensionOnlyLanes(batch.tension_only);
+  const L3 xa0 = kernel::gather3(positions, batch.a);
+  const L3 xb0 = kernel::gather3(positions, batch.b);
+  const Lanes wa = kernel::gather(inverse_masses, 1, batch.a);
+  const Lanes wb = kernel::gather(inverse_masses, 1, batch.b);
+  L3 va = {}, vb = {};
+  if (kDamped) {
+    va = kernel::gather3(previous, batch.a);
+    vb = kernel::gather3(previous, batch.b);
   }
-  const Lanes zero = {0.0, 0.0, 0.0, 0.0};
-  const Lanes one = {1.0, 1.0, 1.0, 1.0};
-  const Lanes half = {0.5, 0.5, 0.5, 0.5};
+  L3 xa = xa0, xb = xb0;
+  const Lanes zero = kernel::broadcast(0.0);
+  const Lanes one = kernel::broadcast(1.0);
+  const Lanes half = kernel::broadcast(0.5);
   const L3 d = xa - xb;
   const Lanes length_squared = kernel::dot(d, d);
-  Lanes length = length_squared;  // every lane overwritten below
-  for (int lane = 0; lane < kernel::kLanes; ++lane) length[lane] = std::sqrt(length_squared[lane]);
+  const Lanes length = kernel::sqrt(length_squared);
   // As solveDistanceSpring: nothing to do for a collapsed spring (no direction) or a slack tension-only one.
   const auto solvable = (length > 1e-12) & ((tension_only < half) | (rest_length < length));
   const Lanes safe_length = kernel::select(solvable, length, one);

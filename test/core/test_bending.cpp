@@ -216,32 +216,39 @@ double foldAngle(const std::vector<Vec3>& x) {
 }
 
 // The stage's SIMD spring batch (spring_batch.h) against solveDistanceSpring, lane by lane: stretched,
-// compressed bilateral, slack tension-only (no correction) and a three-lane batch, with and without damping.
+// compressed bilateral, slack tension-only (no correction), stretched tension-only in the second half of the
+// lanes, and batches of three and six lanes, with and without damping.
 TEST(BendingKernels, SpringBatchMatchesTheReferenceKernelLaneByLane) {
+  constexpr int kSprings = kernel::kLanes;
+  constexpr int kVertices = 2 * kSprings;
   std::mt19937 random(5);
   std::uniform_real_distribution<double> jitter(-0.05, 0.05);
-  std::vector<Vec3> rest(8), previous(8), start(8);
-  for (int v = 0; v < 8; ++v) {
+  std::uniform_real_distribution<double> inverse_mass(35.0, 70.0);
+  std::vector<Vec3> rest(kVertices), previous(kVertices), start(kVertices);
+  std::vector<double> inverse_masses(kVertices);
+  for (int v = 0; v < kVertices; ++v) {
     rest[v] = Vec3(0.1 * (v % 2), 0.2 * (v / 2), 0.0);
     previous[v] = rest[v] + Vec3(jitter(random), jitter(random), jitter(random));
     start[v] = previous[v] + Vec3(jitter(random), jitter(random), jitter(random));
+    inverse_masses[v] = inverse_mass(random);
   }
-  start[7] = start[6] + 0.5 * (rest[7] - rest[6]);  // spring 3 is compressed to half its rest length
-  std::vector<double> inverse_masses = {40, 60, 50, 70, 45, 55, 65, 35};
+  const int slack = 3, taut = kSprings - 1;  // the two tension-only springs
+  start[2 * slack + 1] = start[2 * slack] + 0.5 * (rest[2 * slack + 1] - rest[2 * slack]);  // half its length
+  start[2 * taut + 1] = start[2 * taut] + 1.5 * (rest[2 * taut + 1] - rest[2 * taut]);      // 1.5 times
   // Each compliance is the network's scale times the rest length squared (SpringNetwork::compliance()).
   const double compliance_scale = 1e-4;
   std::vector<DistanceSpring> springs;
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < kSprings; ++k) {
     const double length = (rest[2 * k] - rest[2 * k + 1]).norm();
-    springs.push_back({2 * k, 2 * k + 1, length, k == 3});
+    springs.push_back({2 * k, 2 * k + 1, length, k == slack || k == taut});
   }
   const double h = 1.0 / 600.0;
-  for (const int count : {4, 3}) {
+  for (const int count : {kSprings, 3, 6}) {
     for (const double beta : {0.0, 0.01}) {
       const XpbdSubstep step{1.0 / (h * h), beta / h};
       std::vector<Vec3> expected = start;
-      std::vector<Vec3> held(8, Vec3::Zero());
-      double expected_lambda[4] = {0, 0, 0, 0};
+      std::vector<Vec3> held(kVertices, Vec3::Zero());
+      double expected_lambda[kSprings] = {};
       for (int k = 0; k < count; ++k) {
         solveDistanceSpring(springs[k], compliance_scale * springs[k].rest_length * springs[k].rest_length,
                             step, expected.data(), previous.data(), inverse_masses.data(),
@@ -257,14 +264,22 @@ TEST(BendingKernels, SpringBatchMatchesTheReferenceKernelLaneByLane) {
         solveSpringBatch<false>(batch, compliance_scale, step, actual[0].data(), previous[0].data(),
                                 inverse_masses.data(), lambda);
       }
-      for (int v = 0; v < 8; ++v) {
-        EXPECT_LT((actual[v] - expected[v]).norm(), 1e-14) << "vertex " << v << " beta " << beta;
+      // The same arithmetic lane by lane: equal to the bit (the core is built without fused multiply-adds).
+      for (int v = 0; v < kVertices; ++v) {
+        EXPECT_EQ(actual[v], expected[v]) << "vertex " << v << " beta " << beta << " lanes " << count;
       }
-      for (int k = 0; k < count; ++k) EXPECT_DOUBLE_EQ(lambda.value[k], expected_lambda[k]) << k;
-      // Not vacuous: the stretched springs moved; the slack tension-only spring 3 and unused lanes did not.
+      for (int k = 0; k < count; ++k) EXPECT_EQ(lambda.value[k], expected_lambda[k]) << k;
+      // Not vacuous: the stretched springs moved, the taut tension-only one too when in use; the slack one and
+      // the unused lanes did not.
       EXPECT_GT((actual[0] - start[0]).norm(), 1e-6);
-      EXPECT_EQ(actual[6], start[6]);
-      EXPECT_EQ(actual[7], start[7]);
+      EXPECT_EQ(actual[2 * slack], start[2 * slack]);
+      EXPECT_EQ(actual[2 * slack + 1], start[2 * slack + 1]);
+      if (count == kSprings) {
+        EXPECT_GT((actual[2 * taut] - start[2 * taut]).norm(), 1e-6);
+      }
+      for (int k = count; k < kSprings; ++k) {
+        EXPECT_EQ(actual[2 * k], start[2 * k]) << "unused lane " << k;
+      }
     }
   }
 }

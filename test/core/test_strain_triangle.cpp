@@ -80,13 +80,17 @@ TEST(StrainTriangle, DegenerateRestTriangleIsRefused) {
 }
 
 TEST(GreenStrainBatch, MatchesTheReferenceKernelLaneByLane) {
-  // Four disjoint triangles (vertices 0-11), one of them with a held corner, with and without damping.
+  // kLanes disjoint triangles (vertices 0 .. 3 kLanes - 1), one held corner in each half of the lanes, with and
+  // without damping, in a full batch and in one of five lanes (whose other triangles must not move).
+  constexpr int kTriangles = kernel::kLanes;
+  constexpr int kVertices = 3 * kTriangles;
   std::mt19937 random(11);
   std::uniform_real_distribution<double> jitter(-0.02, 0.02);
-  std::vector<StrainTriangleRest> rest(4);
-  std::vector<double> positions(36), previous(36), inverse_masses(12, 50.0);
-  inverse_masses[4] = 0.0;  // corner 1 of triangle 1 is pinned
-  for (int t = 0; t < 4; ++t) {
+  std::vector<StrainTriangleRest> rest(kTriangles);
+  std::vector<double> positions(3 * kVertices), previous(3 * kVertices), inverse_masses(kVertices, 50.0);
+  const int held[2] = {4, 3 * (kTriangles - 2) + 2};  // corner 1 of triangle 1, corner 2 of the last but one
+  for (int v : held) inverse_masses[v] = 0.0;
+  for (int t = 0; t < kTriangles; ++t) {
     const Vec2 u1(0.1 + 0.01 * t, 0.0), u2(0.03, 0.09);
     makeStrainTriangleRest({3 * t, 3 * t + 1, 3 * t + 2}, Vec2(0, 0), u1, u2, &rest[t]);
     const Vec3 corners[3] = {Vec3(0, 0, t), Vec3(u1.x(), u1.y(), t), Vec3(u2.x(), u2.y(), t)};
@@ -98,59 +102,67 @@ TEST(GreenStrainBatch, MatchesTheReferenceKernelLaneByLane) {
     }
   }
   const double h = 1.0 / 600.0;
-  for (double beta : {0.0, 0.01}) {
-    // Reference: one triangle at a time.
-    std::vector<double> expected = positions;
-    std::vector<Vec3> expected_impulse(12, Vec3::Zero());
-    const bool normalized[3] = {false, false, false};
-    for (int t = 0; t < 4; ++t) {
-      Vec3 x[3], p[3];
-      double w[3];
-      for (int k = 0; k < 3; ++k) {
-        x[k] = Eigen::Map<Vec3>(&expected[9 * t + 3 * k]);
-        p[k] = Eigen::Map<Vec3>(&previous[9 * t + 3 * k]);
-        w[k] = inverse_masses[3 * t + k];
+  for (const int count : {kTriangles, 5}) {
+    for (double beta : {0.0, 0.01}) {
+      // Reference: one triangle at a time.
+      std::vector<double> expected = positions;
+      std::vector<Vec3> expected_impulse(kVertices, Vec3::Zero());
+      const bool normalized[3] = {false, false, false};
+      for (int t = 0; t < count; ++t) {
+        Vec3 x[3], p[3];
+        double w[3];
+        for (int k = 0; k < 3; ++k) {
+          x[k] = Eigen::Map<Vec3>(&expected[9 * t + 3 * k]);
+          p[k] = Eigen::Map<Vec3>(&previous[9 * t + 3 * k]);
+          w[k] = inverse_masses[3 * t + k];
+        }
+        Vec3* corners[3] = {&x[0], &x[1], &x[2]};
+        const Vec3* previous_corners[3] = {&p[0], &p[1], &p[2]};
+        XpbdCoefficients xpbd;
+        for (int c = 0; c < 3; ++c) {
+          const double alpha = (c < 2 ? 1e-4 : 1e-3) * rest[t].inverse_rest_area;
+          xpbd.alpha_tilde[c] = alpha / (h * h);
+          xpbd.gamma[c] = alpha * beta / h;
+        }
+        double lambda[3] = {0, 0, 0};
+        Vec3 impulse[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+        solveStrainTriangle(corners, previous_corners, w, rest[t].inverse_q, normalized, xpbd, lambda, impulse);
+        for (int k = 0; k < 3; ++k) {
+          Eigen::Map<Vec3> solved(&expected[9 * t + 3 * k]);
+          solved = x[k];
+          expected_impulse[3 * t + k] = impulse[k];
+        }
       }
-      Vec3* corners[3] = {&x[0], &x[1], &x[2]};
-      const Vec3* previous_corners[3] = {&p[0], &p[1], &p[2]};
-      XpbdCoefficients xpbd;
-      for (int c = 0; c < 3; ++c) {
-        const double alpha = (c < 2 ? 1e-4 : 1e-3) * rest[t].inverse_rest_area;
-        xpbd.alpha_tilde[c] = alpha / (h * h);
-        xpbd.gamma[c] = alpha * beta / h;
+      // Batched: all lanes at once.
+      const StrainTriangleRest* members[kTriangles];
+      for (int t = 0; t < kTriangles; ++t) members[t] = &rest[t];
+      const GreenStrainBatch batch = makeGreenStrainBatch(members, count);
+      const GreenStrainSubstep substep{1e-4 / (h * h), 1e-3 / (h * h), 1e-4 * beta / h, 1e-3 * beta / h};
+      std::vector<double> actual = positions;
+      std::vector<double> impulse(3 * kVertices, 0.0);
+      BatchLambda lambda = {};
+      if (beta > 0.0) {
+        solveGreenStrainBatch<true>(batch, substep, actual.data(), previous.data(), inverse_masses.data(),
+                                    lambda, impulse.data());
+      } else {
+        solveGreenStrainBatch<false>(batch, substep, actual.data(), previous.data(), inverse_masses.data(),
+                                     lambda, impulse.data());
       }
-      double lambda[3] = {0, 0, 0};
-      Vec3 impulse[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
-      solveStrainTriangle(corners, previous_corners, w, rest[t].inverse_q, normalized, xpbd, lambda, impulse);
-      for (int k = 0; k < 3; ++k) {
-        Eigen::Map<Vec3> solved(&expected[9 * t + 3 * k]);
-        solved = x[k];
-        expected_impulse[3 * t + k] = impulse[k];
+      // The batch factors the gradients' norms (green_strain_batch.h), so it rounds differently.
+      for (int i = 0; i < 3 * kVertices; ++i)
+        EXPECT_NEAR(actual[i], expected[i], 1e-12) << "coordinate " << i << " beta " << beta << " lanes " << count;
+      for (int v = 0; v < kVertices; ++v) {
+        EXPECT_LT((Eigen::Map<Vec3>(&impulse[3 * v]) - expected_impulse[v]).norm(), 1e-9) << "vertex " << v;
       }
+      // The batch moved the cloth (the test is not vacuous) but not the held corners; a held corner of a lane
+      // in use received an impulse.
+      EXPECT_GT(std::abs(actual[0] - positions[0]), 1e-6);
+      EXPECT_GT(expected_impulse[held[0]].norm(), 0.0);
+      for (int v : held)
+        for (int axis = 0; axis < 3; ++axis) EXPECT_EQ(actual[3 * v + axis], positions[3 * v + axis]);
+      // The last lanes' triangle in use moved (both halves of the lanes computed).
+      EXPECT_GT(std::abs(actual[9 * (count - 1)] - positions[9 * (count - 1)]), 1e-6) << "lanes " << count;
     }
-    // Batched: all four lanes at once.
-    const StrainTriangleRest* members[4] = {&rest[0], &rest[1], &rest[2], &rest[3]};
-    const GreenStrainBatch batch = makeGreenStrainBatch(members, 4);
-    const GreenStrainSubstep substep{1e-4 / (h * h), 1e-3 / (h * h), 1e-4 * beta / h, 1e-3 * beta / h};
-    std::vector<double> actual = positions;
-    std::vector<double> impulse(36, 0.0);
-    BatchLambda lambda = {};
-    if (beta > 0.0) {
-      solveGreenStrainBatch<true>(batch, substep, actual.data(), previous.data(), inverse_masses.data(),
-                                  lambda, impulse.data());
-    } else {
-      solveGreenStrainBatch<false>(batch, substep, actual.data(), previous.data(), inverse_masses.data(),
-                                   lambda, impulse.data());
-    }
-    for (int i = 0; i < 36; ++i)
-      EXPECT_NEAR(actual[i], expected[i], 1e-12) << "coordinate " << i << " beta " << beta;
-    EXPECT_GT(expected_impulse[4].norm(), 0.0);
-    for (int v = 0; v < 12; ++v) {
-      EXPECT_LT((Eigen::Map<Vec3>(&impulse[3 * v]) - expected_impulse[v]).norm(), 1e-9) << "vertex " << v;
-    }
-    // The batch moved the cloth (the test is not vacuous) but not the pinned corner.
-    EXPECT_GT(std::abs(actual[0] - positions[0]), 1e-6);
-    for (int axis = 0; axis < 3; ++axis) EXPECT_EQ(actual[12 + axis], positions[12 + axis]);
   }
 }
 
