@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <stdexcept>
 #include <unordered_map>
 #include <utility>
@@ -15,6 +16,66 @@ namespace {
 /// Matrix rows per parallel chunk: fixed, so that chunk bounds never depend on the thread count (10 chunks at
 /// 100 x 100; each about 0.1 ms of work per substep, well above a task's overhead).
 constexpr std::size_t kRowsPerChunk = 1024;
+/// Rows whose products are summed into a stack buffer before they are applied (1.5 KB).
+constexpr std::size_t kRowsPerBlock = 64;
+
+#if SBD_CLOTH_SIMD
+#define SBD_CLOTH_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+/// A vertex's x, y, z and an unused fourth lane (0), in one AVX register on x86-64-v3 and v4.
+using Xyz = double __attribute__((vector_size(4 * sizeof(double))));
+#else
+#define SBD_CLOTH_CLONES
+#endif
+
+/// kx[v - first] = sum_e values[e] x[columns[e]] over row v's entries, for the rows [first, last) of a CSR
+/// matrix: the rigidity's elastic force on v over -G (one iteration per substep). Two rows at a time, each
+/// summed from zero in its own order (so the results are those of one Vec3 sum per row to the bit): each row
+/// is one chain of dependent additions, and interleaving two halves the wait on it. With SIMD the positions
+/// come as four doubles a vertex (`x4`: x, y, z, 0, from a 32-byte boundary) and the three coordinates share
+/// one vector register: one load, one multiply and one add per entry instead of three of each (the product
+/// took 12-22 % of a 100 x 100 step as Eigen 3-vectors, which are not vectorised; docs/results.md "Speed").
+/// Without SIMD `x4` is null and `x` is read.
+SBD_CLOTH_CLONES void multiplyRows(const std::uint32_t* offsets, const double* values, const VertexIndex* columns,
+                                   const Vec3* x, const double* x4, std::size_t first, std::size_t last,
+                                   Vec3* kx) {
+  // Vectors pass by reference only: a vector type by value would change the calling convention between the
+  // clones (GCC's -Wpsabi).
+#if SBD_CLOTH_SIMD
+  (void)x;
+  using Sum = Xyz;
+  const double* aligned_x4 = static_cast<const double*>(__builtin_assume_aligned(x4, 32));
+  auto add = [values, columns, aligned_x4](Sum& sum, std::uint32_t e) {
+    Xyz p;
+    std::memcpy(&p, aligned_x4 + 4 * static_cast<std::size_t>(columns[e]), sizeof p);
+    sum += values[e] * p;
+  };
+  auto store = [](const Sum& sum, Vec3* out) { *out = Vec3(sum[0], sum[1], sum[2]); };
+#else
+  (void)x4;
+  using Sum = Vec3;
+  auto add = [values, columns, x](Sum& sum, std::uint32_t e) { sum += values[e] * x[columns[e]]; };
+  auto store = [](const Sum& sum, Vec3* out) { *out = sum; };
+#endif
+  for (std::size_t v = first; v < last; v += 2) {
+    // The last row alone when the range's count is odd (an empty second row).
+    const std::uint32_t a_begin = offsets[v], a_end = offsets[v + 1];
+    const std::uint32_t b_begin = a_end, b_end = v + 1 < last ? offsets[v + 2] : a_end;
+    const std::uint32_t common = std::min(a_end - a_begin, b_end - b_begin);
+    Sum sum_a = {}, sum_b = {};
+#if !SBD_CLOTH_SIMD
+    sum_a.setZero();
+    sum_b.setZero();
+#endif
+    for (std::uint32_t i = 0; i < common; ++i) {
+      add(sum_a, a_begin + i);
+      add(sum_b, b_begin + i);
+    }
+    for (std::uint32_t e = a_begin + common; e < a_end; ++e) add(sum_a, e);
+    for (std::uint32_t e = b_begin + common; e < b_end; ++e) add(sum_b, e);
+    store(sum_a, &kx[v - first]);
+    if (v + 1 < last) store(sum_b, &kx[v + 1 - first]);
+  }
+}
 
 /// One element's sizes, bounded on any mesh: a triangle's own 3 hinged edges and the 2 outer edges of each of
 /// the 3 triangles across them; its 3 corners, the 3 vertices across, and the 6 beyond those triangles' outer
@@ -430,33 +491,36 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
         x[v] += (w[v] / std::max(1.0, h2g * w[v] * row_sums_[v])) * correction;
       }
     };
-    // Two rows at a time: each row's sum is one chain of dependent additions, so interleaving two independent
-    // chains about halves the time (the sums, and so the results, are the same to the bit: each row is still
-    // summed in its own order, and a row reads x_start only, never the x another row writes).
+    // The products a block of rows at a time (multiplyRows), then their moves: a row reads x_start only, never
+    // the x another row writes, so the order of the two makes no difference to the bits.
     const std::size_t rows = matrix_offsets_.size() - 1;
+    const double* x4 = nullptr;
+#if SBD_CLOTH_SIMD
+    // x_start as four doubles a vertex from a 32-byte boundary (10 us a substep at 100 x 100, serial).
+    start_lanes_.resize(4 * rows + 4);
+    double* lanes = start_lanes_.data();
+    lanes += (32 - reinterpret_cast<std::uintptr_t>(lanes) % 32) % 32 / sizeof(double);
+    for (std::size_t v = 0; v < rows; ++v) {
+      lanes[4 * v] = x_start[v].x();
+      lanes[4 * v + 1] = x_start[v].y();
+      lanes[4 * v + 2] = x_start[v].z();
+      lanes[4 * v + 3] = 0.0;
+    }
+    x4 = lanes;
+#endif
+    const std::uint32_t* offsets = matrix_offsets_.data();
     const double* values = matrix_values_.data();
     const VertexIndex* columns = matrix_columns_.data();
     // The arrays by value: the chunk lambda below takes the locals' addresses, and a store to x could then alias
     // them, which made the one-thread sweep reload them after every row (1.5 % slower).
-    auto addTerms = [values, columns, x_start](Vec3* kx, std::uint32_t begin, std::uint32_t end) {
-      for (std::uint32_t e = begin; e < end; ++e) *kx += values[e] * x_start[columns[e]];
-    };
-    const std::uint32_t* offsets = matrix_offsets_.data();
-    auto rowRange = [values, columns, x_start, offsets, &addTerms, &apply](std::size_t first, std::size_t last) {
-      for (std::size_t v = first; v < last; v += 2) {
-        // The last row alone when the range's count is odd (an empty second row).
-        const std::uint32_t a_begin = offsets[v], a_end = offsets[v + 1];
-        const std::uint32_t b_begin = a_end, b_end = v + 1 < last ? offsets[v + 2] : a_end;
-        const std::uint32_t common = std::min(a_end - a_begin, b_end - b_begin);
-        Vec3 kx_a = Vec3::Zero(), kx_b = Vec3::Zero();
-        for (std::uint32_t i = 0; i < common; ++i) {
-          kx_a += values[a_begin + i] * x_start[columns[a_begin + i]];
-          kx_b += values[b_begin + i] * x_start[columns[b_begin + i]];
+    auto rowRange = [offsets, values, columns, x_start, x4, &apply](std::size_t first, std::size_t last) {
+      Vec3 kx[kRowsPerBlock];
+      for (std::size_t block = first; block < last; block += kRowsPerBlock) {
+        const std::size_t block_end = std::min(last, block + kRowsPerBlock);
+        multiplyRows(offsets, values, columns, x_start, x4, block, block_end, kx);
+        for (std::size_t v = block; v < block_end; ++v) {
+          if (offsets[v + 1] > offsets[v]) apply(v, kx[v - block]);
         }
-        addTerms(&kx_a, a_begin + common, a_end);
-        addTerms(&kx_b, b_begin + common, b_end);
-        if (a_end > a_begin) apply(v, kx_a);
-        if (b_end > b_begin) apply(v + 1, kx_b);
       }
     };
     // Rows are independent (each reads x_start and row_sums_, writes its own x[v] or held_impulse[v]), so the

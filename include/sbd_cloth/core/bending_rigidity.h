@@ -130,6 +130,9 @@ class BendingRigidity {
   std::vector<VertexIndex> matrix_columns_;
   std::vector<double> matrix_values_;
   std::vector<double> row_sums_;  // sum_j |K_ij| per vertex: the explicit sweep's stability bound
+  // The explicit sweep's copy of x_start, four doubles a vertex from a 32-byte boundary (x, y, z, 0), so that
+  // the product loads each vertex in one instruction: scratch of solve(), which one thread calls at a time.
+  mutable std::vector<double> start_lanes_;
 
   /// Fits element e's rows on the rest mesh: false where they are singular.
   bool fitElement(std::size_t e, RigidityElementRows* rows) const;
