@@ -263,8 +263,13 @@ void ClothSolver::updateVelocities(double h) {
   const bool damp = options_.deformation_damping > 0.0;
   parallel_->forChunks(
       state_.vertexCount(), kVerticesPerChunk, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
-        DampingSums& sums = damping_sums_[chunk];
-        sums = DampingSums{};
+        // The sums in locals, stored once a chunk: summed in damping_sums_ itself they went through memory at
+        // every vertex, and Eigen's outer product through a stack temporary read back across two stores (a
+        // store-forwarding stall per vertex: 7.5 % of the 100 x 100 step). Each entry is computed as Eigen
+        // computed it, so the sums are the same to the bit.
+        double mass = 0.0;
+        Vec3 first_moment = Vec3::Zero(), momentum = Vec3::Zero(), angular_momentum = Vec3::Zero();
+        Mat3 second_moment = Mat3::Zero();
         for (std::size_t v = begin; v < end; ++v) {
           Vec3& velocity = state_.velocities[v];
           velocity = (state_.positions[v] - state_.previous_positions[v]) * inverse_h;
@@ -275,13 +280,21 @@ void ClothSolver::updateVelocities(double h) {
             continue;
           }
           const double m = masses_[v];
-          const Vec3& x = state_.positions[v];
-          sums.mass += m;
-          sums.first_moment += m * x;
-          sums.momentum += m * velocity;
-          sums.angular_momentum += m * x.cross(velocity);
-          sums.second_moment += m * (x * x.transpose());
+          const Vec3 x = state_.positions[v];
+          mass += m;
+          first_moment += m * x;
+          momentum += m * velocity;
+          angular_momentum += m * x.cross(velocity);
+          const Vec3 weighted = m * x;
+          for (int j = 0; j < 3; ++j)
+            for (int i = 0; i < 3; ++i) second_moment(i, j) += weighted[i] * x[j];  // as Eigen's m * (x x^T)
         }
+        DampingSums& sums = damping_sums_[chunk];
+        sums.mass = mass;
+        sums.first_moment = first_moment;
+        sums.momentum = momentum;
+        sums.angular_momentum = angular_momentum;
+        sums.second_moment = second_moment;
       });
   if (damp) applyDeformationDamping(h);
 }
