@@ -496,7 +496,8 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
     const std::size_t rows = matrix_offsets_.size() - 1;
     const double* x4 = nullptr;
 #if SBD_CLOTH_SIMD
-    // x_start as four doubles a vertex from a 32-byte boundary (10 us a substep at 100 x 100, serial).
+    // x_start as four doubles a vertex from a 32-byte boundary (serial; with the moves below, 2 % of a 100 x 100
+    // step against the product's 15 %).
     start_lanes_.resize(4 * rows + 4);
     double* lanes = start_lanes_.data();
     lanes += (32 - reinterpret_cast<std::uintptr_t>(lanes) % 32) % 32 / sizeof(double);
