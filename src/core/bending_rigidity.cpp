@@ -35,9 +35,9 @@ using Xyz = double __attribute__((vector_size(4 * sizeof(double))));
 /// one vector register: one load, one multiply and one add per entry instead of three of each (the product
 /// took 12-22 % of a 100 x 100 step as Eigen 3-vectors, which are not vectorised; docs/results.md "Speed").
 /// Without SIMD `x4` is null and `x` is read.
-SBD_CLOTH_CLONES void multiplyRows(const std::uint32_t* offsets, const double* values, const VertexIndex* columns,
-                                   const Vec3* x, const double* x4, std::size_t first, std::size_t last,
-                                   Vec3* kx) {
+SBD_CLOTH_CLONES void multiplyRows(const std::uint32_t* offsets, const double* values,
+                                   const VertexIndex* columns, const Vec3* x, const double* x4,
+                                   std::size_t first, std::size_t last, Vec3* kx) {
   // Vectors pass by reference only: a vector type by value would change the calling convention between the
   // clones (GCC's -Wpsabi).
 #if SBD_CLOTH_SIMD
@@ -491,13 +491,13 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
         x[v] += (w[v] / std::max(1.0, h2g * w[v] * row_sums_[v])) * correction;
       }
     };
-    // The products a block of rows at a time (multiplyRows), then their moves: a row reads x_start only, never
-    // the x another row writes, so the order of the two makes no difference to the bits.
+    // The products a block of rows at a time (multiplyRows), then their moves: a row reads x_start only,
+    // never the x another row writes, so the order of the two makes no difference to the bits.
     const std::size_t rows = matrix_offsets_.size() - 1;
     const double* x4 = nullptr;
 #if SBD_CLOTH_SIMD
-    // x_start as four doubles a vertex from a 32-byte boundary (serial; with the moves below, 2 % of a 100 x 100
-    // step against the product's 15 %).
+    // x_start as four doubles a vertex from a 32-byte boundary (serial: with the moves below, 2 % of the
+    // 100 x 100 step, against the product's 15 %).
     start_lanes_.resize(4 * rows + 4);
     double* lanes = start_lanes_.data();
     lanes += (32 - reinterpret_cast<std::uintptr_t>(lanes) % 32) % 32 / sizeof(double);

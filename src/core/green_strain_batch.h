@@ -55,9 +55,10 @@ using QuadBits = decltype(Quad{} < Quad{});
 /// Eight lanes as two Quads, each operation written out for both halves in turn: two independent dependency
 /// chains side by side. One triangle's strain constraints (or one spring) are a chain of square roots and
 /// divisions, so one Quad of them waits on latency; the second half fills the wait (the 100 x 100 step's
-/// strain kernel 29 % and spring kernel 11 % faster than with one Quad, docs/results.md "Speed"). Not a single
-/// eight-double vector: GCC 12 compiles its comparisons lane by lane (scalar compares and mask moves, 1.5x
-/// slower). Not a loop over the halves either, nor three or four Quads: each was slower on this machine.
+/// strain kernel 29 % and spring kernel 11 % faster than with one Quad, docs/results.md "Speed"). Not a
+/// single eight-double vector: GCC 12 compiles its comparisons lane by lane (scalar compares and mask
+/// moves, 1.5x slower). Not a loop over the halves either, nor three or four Quads: each was slower on this
+/// machine.
 struct Lanes {
   Quad half[2];
   SBD_CLOTH_ALWAYS_INLINE double operator[](int lane) const { return half[lane >> 2][lane & 3]; }
@@ -68,10 +69,10 @@ struct Mask {
   QuadBits half[2];
 };
 static_assert(kLanes == 8, "Lanes are two Quads");
-#define SBD_CLOTH_LANE_OPERATOR(op, Result, A, a_at, B, b_at)                        \
-  SBD_CLOTH_ALWAYS_INLINE inline Result operator op(const A& a, const B& b) {         \
-    constexpr int q0 = 0, q1 = 1;                                                    \
-    return {{a_at(q0) op b_at(q0), a_at(q1) op b_at(q1)}};                           \
+#define SBD_CLOTH_LANE_OPERATOR(op, Result, A, a_at, B, b_at)                 \
+  SBD_CLOTH_ALWAYS_INLINE inline Result operator op(const A& a, const B& b) { \
+    constexpr int q0 = 0, q1 = 1;                                             \
+    return {{a_at(q0) op b_at(q0), a_at(q1) op b_at(q1)}};                    \
   }
 #define SBD_CLOTH_QUAD(i) .half[i]
 #define SBD_CLOTH_SCALAR(i)
@@ -194,11 +195,13 @@ SBD_CLOTH_ALWAYS_INLINE inline Lanes dot(const L3& a, const L3& b) {
 }
 
 /// Lane k = base[stride * index[k]]. Each half is one vector initializer, so that the compiler inserts the
-/// values into registers: filled lane by lane, GCC stored each pair of lanes to the stack and loaded the whole
-/// vector back, a store-forwarding stall per vector (the strain kernel took 14 % longer, docs/results.md
-/// "Speed").
-SBD_CLOTH_ALWAYS_INLINE inline Lanes gather(const double* base, std::size_t stride, const VertexIndex* index) {
-  auto at = [&](int lane) SBD_CLOTH_ALWAYS_INLINE { return base[stride * static_cast<std::size_t>(index[lane])]; };
+/// values into registers: filled lane by lane, GCC stored each pair of lanes to the stack and loaded the
+/// whole vector back, a store-forwarding stall per vector (the strain kernel took 14 % longer,
+/// docs/results.md "Speed").
+SBD_CLOTH_ALWAYS_INLINE inline Lanes gather(const double* base, std::size_t stride,
+                                            const VertexIndex* index) {
+  auto at = [&](int lane)
+                SBD_CLOTH_ALWAYS_INLINE { return base[stride * static_cast<std::size_t>(index[lane])]; };
 #if SBD_CLOTH_SIMD
   return {{Quad{at(0), at(1), at(2), at(3)}, Quad{at(4), at(5), at(6), at(7)}}};
 #else
@@ -219,8 +222,8 @@ struct BatchLambda {
   kernel::Lanes constraint[3];
 };
 
-/// Rest data of up to kLanes vertex-disjoint triangles, lane by lane. Unused lanes (count < kLanes) hold a copy
-/// of lane 0's rest data and are never written back.
+/// Rest data of up to kLanes vertex-disjoint triangles, lane by lane. Unused lanes (count < kLanes) hold a
+/// copy of lane 0's rest data and are never written back.
 struct GreenStrainBatch {
   kernel::Lanes q00, q01, q10, q11;         ///< entries of Q^-1 per lane, 1/m
   kernel::Lanes inverse_rest_area;          ///< 1/m^2

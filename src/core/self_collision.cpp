@@ -386,10 +386,10 @@ SBD_CLOTH_ALWAYS_INLINE inline void SelfCollision::MotionBox::add(const MotionBo
 SBD_CLOTH_ALWAYS_INLINE inline bool SelfCollision::MotionBox::apart(const MotionBox& other) const {
   auto closing = [](double gap) { return 0.0 < gap ? 0.0 : gap; };  // min(gap, 0)
   for (int lane = 0; lane < kBoundLanes; ++lane) {
-    const double closing_from_above =
-        closing(linear_lo[lane] - other.linear_hi[lane]) + closing(quadratic_lo[lane] - other.quadratic_hi[lane]);
-    const double closing_from_below =
-        closing(other.linear_lo[lane] - linear_hi[lane]) + closing(other.quadratic_lo[lane] - quadratic_hi[lane]);
+    const double closing_from_above = closing(linear_lo[lane] - other.linear_hi[lane]) +
+                                      closing(quadratic_lo[lane] - other.quadratic_hi[lane]);
+    const double closing_from_below = closing(other.linear_lo[lane] - linear_hi[lane]) +
+                                      closing(other.quadratic_lo[lane] - quadratic_hi[lane]);
     if ((lo[lane] - other.hi[lane]) + closing_from_above > 0.0 ||
         (other.lo[lane] - hi[lane]) + closing_from_below > 0.0)
       return true;

@@ -18,10 +18,11 @@
 namespace sbd_cloth {
 
 /// Rest data of up to eight springs of a SpringNetwork that share no vertex and have no held end, lane by
-/// lane, in 136 bytes (17 a spring): a spring's compliance is the network's scale times its rest length squared
-/// (SpringNetwork::complianceScale()), so it is computed in the kernel, in the same order of operations,
-/// instead of stored (the former 160-byte batch of four with aligned lanes of compliance and tension-only
-/// flags was 58 MB at 250 x 250). Unused lanes (count < kLanes) repeat lane 0 and are never written back.
+/// lane, in 136 bytes (17 a spring): a spring's compliance is the network's scale times its rest length
+/// squared (SpringNetwork::complianceScale()), so it is computed in the kernel, in the same order of
+/// operations, instead of stored (the former 160-byte batch of four with aligned lanes of compliance and
+/// tension-only flags was 58 MB at 250 x 250). Unused lanes (count < kLanes) repeat lane 0 and are never
+/// written back.
 struct SpringBatch {
   double rest_length[kernel::kLanes];  ///< m
   VertexIndex a[kernel::kLanes], b[kernel::kLanes];
@@ -52,8 +53,8 @@ SBD_CLOTH_ALWAYS_INLINE inline kernel::Lanes tensionOnlyLanes(unsigned bits) {
   kernel::Lanes lanes;
   static_assert(sizeof(kernel::Lanes) == kernel::kLanes * sizeof(double), "Lanes are contiguous doubles");
   for (int quad = 0; quad < kernel::kLanes / 4; ++quad)
-    std::memcpy(reinterpret_cast<double*>(&lanes) + 4 * quad, kTensionOnlyQuads.value[(bits >> (4 * quad)) & 15u],
-                4 * sizeof(double));
+    std::memcpy(reinterpret_cast<double*>(&lanes) + 4 * quad,
+                kTensionOnlyQuads.value[(bits >> (4 * quad)) & 15u], 4 * sizeof(double));
   return lanes;
 }
 

@@ -269,8 +269,8 @@ TEST(BendingKernels, SpringBatchMatchesTheReferenceKernelLaneByLane) {
         EXPECT_EQ(actual[v], expected[v]) << "vertex " << v << " beta " << beta << " lanes " << count;
       }
       for (int k = 0; k < count; ++k) EXPECT_EQ(lambda.value[k], expected_lambda[k]) << k;
-      // Not vacuous: the stretched springs moved, the taut tension-only one too when in use; the slack one and
-      // the unused lanes did not.
+      // Not vacuous: the stretched springs moved, the taut tension-only one too when in use; the slack one
+      // and the unused lanes did not.
       EXPECT_GT((actual[0] - start[0]).norm(), 1e-6);
       EXPECT_EQ(actual[2 * slack], start[2 * slack]);
       EXPECT_EQ(actual[2 * slack + 1], start[2 * slack + 1]);

@@ -80,8 +80,8 @@ TEST(StrainTriangle, DegenerateRestTriangleIsRefused) {
 }
 
 TEST(GreenStrainBatch, MatchesTheReferenceKernelLaneByLane) {
-  // kLanes disjoint triangles (vertices 0 .. 3 kLanes - 1), one held corner in each half of the lanes, with and
-  // without damping, in a full batch and in one of five lanes (whose other triangles must not move).
+  // kLanes disjoint triangles (vertices 0 .. 3 kLanes - 1), one held corner in each half of the lanes, with
+  // and without damping, in a full batch and in one of five lanes (whose other triangles must not move).
   constexpr int kTriangles = kernel::kLanes;
   constexpr int kVertices = 3 * kTriangles;
   std::mt19937 random(11);
@@ -126,7 +126,8 @@ TEST(GreenStrainBatch, MatchesTheReferenceKernelLaneByLane) {
         }
         double lambda[3] = {0, 0, 0};
         Vec3 impulse[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
-        solveStrainTriangle(corners, previous_corners, w, rest[t].inverse_q, normalized, xpbd, lambda, impulse);
+        solveStrainTriangle(corners, previous_corners, w, rest[t].inverse_q, normalized, xpbd, lambda,
+                            impulse);
         for (int k = 0; k < 3; ++k) {
           Eigen::Map<Vec3> solved(&expected[9 * t + 3 * k]);
           solved = x[k];
@@ -150,7 +151,8 @@ TEST(GreenStrainBatch, MatchesTheReferenceKernelLaneByLane) {
       }
       // The batch factors the gradients' norms (green_strain_batch.h), so it rounds differently.
       for (int i = 0; i < 3 * kVertices; ++i)
-        EXPECT_NEAR(actual[i], expected[i], 1e-12) << "coordinate " << i << " beta " << beta << " lanes " << count;
+        EXPECT_NEAR(actual[i], expected[i], 1e-12)
+            << "coordinate " << i << " beta " << beta << " lanes " << count;
       for (int v = 0; v < kVertices; ++v) {
         EXPECT_LT((Eigen::Map<Vec3>(&impulse[3 * v]) - expected_impulse[v]).norm(), 1e-9) << "vertex " << v;
       }
