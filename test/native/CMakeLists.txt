@@ -45,13 +45,16 @@ set(CORE_SOURCES
   ${REPO}/src/core/self_collision.cpp
 )
 set(SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+# As the package's core (CMakeLists.txt): no multiply-add fused unless the source says so, so that these builds
+# compute the positions the GCC build does instead of whatever FMAs clang would form in the AVX2 clones.
+set(CORE_FLOAT_FLAGS -ffp-contract=off)
 
 # --- sanitized core and core gtests --------------------------------------------------------------------------
 add_library(core_sanitized STATIC ${CORE_SOURCES})
 target_include_directories(core_sanitized PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
 target_link_libraries(core_sanitized PRIVATE tinyobjloader::tinyobjloader assimp::assimp TBB::tbb)
 target_include_directories(core_sanitized PRIVATE ${REPO}/src/core)
-target_compile_options(core_sanitized PUBLIC ${SANITIZERS})
+target_compile_options(core_sanitized PUBLIC ${SANITIZERS} ${CORE_FLOAT_FLAGS})
 target_compile_definitions(core_sanitized PUBLIC SBD_CLOTH_SIMD=1)
 target_link_options(core_sanitized PUBLIC ${SANITIZERS})
 
@@ -93,6 +96,7 @@ target_include_directories(core_scalar PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_D
 target_link_libraries(core_scalar PRIVATE tinyobjloader::tinyobjloader assimp::assimp TBB::tbb)
 target_compile_definitions(core_scalar PUBLIC SBD_CLOTH_SIMD=0)
 target_compile_options(core_scalar PRIVATE -O2 -Wall -Wextra -Wpedantic)
+target_compile_options(core_scalar PUBLIC ${CORE_FLOAT_FLAGS})
 # test_self_collision: its motion boxes are four-wide vector bounds with a portable fallback too.
 foreach(core_test test_strain_triangle test_bending test_solver test_self_collision)
   add_executable(${core_test}_scalar ${REPO}/test/core/${core_test}.cpp)
@@ -110,7 +114,7 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   add_library(core_fuzz STATIC ${CORE_SOURCES})
   target_include_directories(core_fuzz PUBLIC ${REPO}/include ${EIGEN3_INCLUDE_DIRS})
   target_link_libraries(core_fuzz PRIVATE tinyobjloader::tinyobjloader assimp::assimp TBB::tbb)
-  target_compile_options(core_fuzz PUBLIC ${FUZZ_FLAGS})
+  target_compile_options(core_fuzz PUBLIC ${FUZZ_FLAGS} ${CORE_FLOAT_FLAGS})
   target_compile_definitions(core_fuzz PUBLIC SBD_CLOTH_SIMD=1)
 
   set(FUZZ_TARGETS fuzz_obj_loader fuzz_inline_mesh)
