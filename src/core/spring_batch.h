@@ -75,13 +75,6 @@ inline SpringBatch makeSpringBatch(const DistanceSpring springs[], int count) {
 /// One XPBD projection of the batch's springs, of a network with compliance scale `compliance_scale`.
 /// `positions`, `previous` and `inverse_masses` are the state's flat arrays (3 doubles per vertex for the
 /// positions).
-// GCC 12 reports the lane-by-lane fill of the zero-initialised va and vb below as a use of uninitialised
-// values (-Wmaybe-uninitialized, 16 times in a build of stages.cpp): a false positive of its vector lowering,
-// silenced here rather than paid for with a different fill in the hottest kernel.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
 template <bool kDamped>
 SBD_CLOTH_ALWAYS_INLINE inline void solveSpringBatch(const SpringBatch& batch, double compliance_scale,
                                                      const XpbdSubstep& step, double* positions,
@@ -94,8 +87,7 @@ SBD_CLOTH_ALWAYS_INLINE inline void solveSpringBatch(const SpringBatch& batch, d
   std::memcpy(&rest_length, batch.rest_length, sizeof rest_length);
   const Lanes compliance = compliance_scale * rest_length * rest_length;  // as SpringNetwork::compliance()
   const Lanes tension_only = tensionOnlyLanes(batch.tension_only);
-  const L3 xa0 = kernel::gather3(positions, batch.a);
-  const L3 xb0 = kernel::gather3(positions, batch.b);
+  L3 xa = kernel::gather3(positions, batch.a), xb = kernel::gather3(positions, batch.b);
   const Lanes wa = kernel::gather(inverse_masses, 1, batch.a);
   const Lanes wb = kernel::gather(inverse_masses, 1, batch.b);
   L3 va = {}, vb = {};
@@ -103,7 +95,6 @@ SBD_CLOTH_ALWAYS_INLINE inline void solveSpringBatch(const SpringBatch& batch, d
     va = kernel::gather3(previous, batch.a);
     vb = kernel::gather3(previous, batch.b);
   }
-  L3 xa = xa0, xb = xb0;
   const Lanes zero = kernel::broadcast(0.0);
   const Lanes one = kernel::broadcast(1.0);
   const Lanes half = kernel::broadcast(0.5);
@@ -136,8 +127,5 @@ SBD_CLOTH_ALWAYS_INLINE inline void solveSpringBatch(const SpringBatch& batch, d
     positions[3 * b + 2] = xb.z[lane];
   }
 }
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
 
 }  // namespace sbd_cloth
