@@ -10,6 +10,8 @@
 #include <unordered_map>
 #include <utility>
 
+#include "simd.h"
+
 namespace sbd_cloth {
 namespace {
 
@@ -20,11 +22,8 @@ constexpr std::size_t kRowsPerChunk = 1024;
 constexpr std::size_t kRowsPerBlock = 64;
 
 #if SBD_CLOTH_SIMD
-#define SBD_CLOTH_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 /// A vertex's x, y, z and an unused fourth lane (0), in one AVX register on x86-64-v3 and v4.
 using Xyz = double __attribute__((vector_size(4 * sizeof(double))));
-#else
-#define SBD_CLOTH_CLONES
 #endif
 
 /// kx[v - first] = sum_e values[e] x[columns[e]] over row v's entries, for the rows [first, last) of a CSR

@@ -17,20 +17,10 @@
 
 #include <sbd_cloth/core/strain_triangle.h>
 
-#ifndef SBD_CLOTH_SIMD
-#error "SBD_CLOTH_SIMD must be defined (0 or 1) by the build: see the CMake option of the same name"
-#endif
-
 #include <cmath>
 #include <cstddef>
 
-// Forces the kernel's helpers and lambdas inline: with SIMD they pass vector types, whose calling convention
-// must never cross a function boundary (compiled once with AVX and once without).
-#if defined(__GNUC__)
-#define SBD_CLOTH_ALWAYS_INLINE __attribute__((always_inline))
-#else
-#define SBD_CLOTH_ALWAYS_INLINE
-#endif
+#include "simd.h"
 
 // GCC warns (-Wpsabi) that a four-double vector is passed differently with and without AVX; every function of
 // this header that takes or returns one is always inlined, so no call crosses that boundary. GCC reports it

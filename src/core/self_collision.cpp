@@ -2,14 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
 #include "box_pairs.h"
-#include "green_strain_batch.h"  // SBD_CLOTH_ALWAYS_INLINE
+#include "simd.h"
 
 #if SBD_CLOTH_SIMD && defined(__SSE2__)
 #include <emmintrin.h>

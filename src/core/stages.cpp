@@ -11,6 +11,7 @@
 #include <numeric>
 
 #include "green_strain_batch.h"
+#include "simd.h"
 #include "spring_batch.h"
 
 namespace sbd_cloth {
@@ -31,14 +32,6 @@ struct LambdaSource {
 void resetLambda(std::vector<double>* lambda, std::size_t count, const SubstepContext& context) {
   if (context.accumulate_lambda) lambda->assign(count, 0.0);
 }
-
-#if SBD_CLOTH_SIMD
-// The sweep over all batches, compiled twice: for AVX2 + FMA machines (x86-64-v3: four lanes in one register)
-// and for any x86-64 (two SSE2 registers per four lanes); the loader picks the best one the CPU supports.
-#define SBD_CLOTH_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define SBD_CLOTH_CLONES
-#endif
 
 /// Batches per parallel chunk: fixed, so that chunk bounds never depend on the thread count.
 constexpr std::size_t kBatchesPerChunk = 64;
