@@ -15,8 +15,8 @@
 namespace sbd_cloth {
 namespace {
 
-/// Matrix rows per parallel chunk: fixed, so that chunk bounds never depend on the thread count (10 chunks at
-/// 100 x 100; each about 0.1 ms of work per substep, well above a task's overhead).
+/// The fewest matrix rows a thread gets (forEqualParts(): rows are independent, so the bounds need not be
+/// fixed; 1024 rows are about 0.1 ms of work per substep, well above a task's overhead).
 constexpr std::size_t kRowsPerChunk = 1024;
 /// Rows whose products are summed into a stack buffer before they are applied (1.5 KB).
 constexpr std::size_t kRowsPerBlock = 64;
@@ -527,8 +527,8 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
     // chunks may run on any threads in any order: the same bits for every thread count. 13 % of a one-thread
     // 100 x 100 step ran here serially before (perf, docs/results.md "Speed").
     if (parallel) {
-      parallel->forChunks(rows, kRowsPerChunk,
-                          [&](std::size_t, std::size_t begin, std::size_t end) { rowRange(begin, end); });
+      parallel->forEqualParts(rows, kRowsPerChunk,
+                              [&](std::size_t, std::size_t begin, std::size_t end) { rowRange(begin, end); });
     } else {
       rowRange(0, rows);
     }

@@ -236,16 +236,16 @@ void ClothSolver::substep(double h, int index) {
 
 void ClothSolver::predictPositions(double h, double fraction) {
   const Vec3 gravity_step = h * options_.gravity;
-  parallel_->forChunks(state_.vertexCount(), kVerticesPerChunk,
-                       [&](std::size_t, std::size_t begin, std::size_t end) {
-                         for (std::size_t v = begin; v < end; ++v) {
-                           state_.previous_positions[v] = state_.positions[v];
-                           if (state_.inverse_masses[v] > 0.0) {
-                             state_.velocities[v] += gravity_step;
-                             state_.positions[v] += h * state_.velocities[v];
-                           }
-                         }
-                       });
+  parallel_->forEqualParts(state_.vertexCount(), kVerticesPerChunk,
+                           [&](std::size_t, std::size_t begin, std::size_t end) {
+                             for (std::size_t v = begin; v < end; ++v) {
+                               state_.previous_positions[v] = state_.positions[v];
+                               if (state_.inverse_masses[v] > 0.0) {
+                                 state_.velocities[v] += gravity_step;
+                                 state_.positions[v] += h * state_.velocities[v];
+                               }
+                             }
+                           });
   for (const KinematicGroup& group : groups_) {
     if (!group.active) continue;
     const Isometry3 pose = interpolatePose(group.start_pose, group.target_pose, fraction);
@@ -331,15 +331,16 @@ void ClothSolver::applyDeformationDamping(double h) {
     if (!omega.allFinite()) omega.setZero();
   }
   const double fraction = 1.0 - std::exp(-options_.deformation_damping * h);
-  parallel_->forChunks(vertex_count, kVerticesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
-    for (std::size_t v = begin; v < end; ++v) {
-      if (state_.inverse_masses[v] == 0.0) continue;
-      Vec3& velocity = state_.velocities[v];
-      const Vec3 rigid = center_velocity + omega.cross(state_.positions[v] - center);
-      velocity += fraction * (rigid - velocity);
-      clampSpeed(&velocity);
-    }
-  });
+  parallel_->forEqualParts(vertex_count, kVerticesPerChunk,
+                           [&](std::size_t, std::size_t begin, std::size_t end) {
+                             for (std::size_t v = begin; v < end; ++v) {
+                               if (state_.inverse_masses[v] == 0.0) continue;
+                               Vec3& velocity = state_.velocities[v];
+                               const Vec3 rigid = center_velocity + omega.cross(state_.positions[v] - center);
+                               velocity += fraction * (rigid - velocity);
+                               clampSpeed(&velocity);
+                             }
+                           });
 }
 
 bool ClothSolver::stateIsFinite() const {

@@ -7,7 +7,7 @@
 namespace sbd_cloth {
 namespace {
 
-/// Triangles per parallel chunk of the normals' sweep (fixed: chunk bounds never depend on the thread count).
+/// The fewest triangles a thread gets in the normals' sweep (forEqualParts(): each writes its own normal).
 constexpr std::size_t kTrianglesPerChunk = 4096;
 
 }  // namespace
@@ -156,8 +156,7 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope,
     normal[3 * t + 2] = u0 * v1 - u1 * v0;
   };
   if (everywhere && parallel) {
-    // Fixed chunks (the bounds do not depend on the thread count); each triangle writes its own normal.
-    parallel->forChunks(count, kTrianglesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
+    parallel->forEqualParts(count, kTrianglesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
       for (std::size_t t = begin; t < end; ++t) computeNormal(t);
     });
   } else if (everywhere) {

@@ -4,7 +4,9 @@
 // Determinism: forChunks() splits [0, count) into chunks whose bounds depend only on count and the chunk
 // size, never on the thread count, and each call's bodies touch disjoint data (vertex-disjoint batches of one
 // colour, or one vertex range each), so every thread count gives bit-identical results. Reductions keep one
-// partial result per chunk and sum the chunks in chunk order afterwards (reduceChunks()).
+// partial result per chunk and sum the chunks in chunk order afterwards (updateVelocities()'s damping sums).
+// The loops without a reduction split into one equal part per thread (ParallelChunks::forEqualParts()): their
+// writes are disjoint, so where the parts begin changes nothing.
 #pragma once
 
 #include <sbd_cloth/core/constraint_stage.h>

@@ -33,7 +33,8 @@ void resetLambda(std::vector<double>* lambda, std::size_t count, const SubstepCo
   if (context.accumulate_lambda) lambda->assign(count, 0.0);
 }
 
-/// Batches per parallel chunk: fixed, so that chunk bounds never depend on the thread count.
+/// The fewest batches a thread gets of a colour (forEqualParts(): the batches of a colour share no vertex, so
+/// each thread takes an equal part of every colour and the bounds need not be fixed).
 constexpr std::size_t kBatchesPerChunk = 64;
 /// The area ratio below which the strain kernel lifts a triangle back (green_strain_batch.h): a quarter, well
 /// above the metrics' degenerate tenth; measured on the 100 x 100 corner hang (docs/results.md).
@@ -211,7 +212,7 @@ void SpringStage::solve(SolverState& state, const SubstepContext& context) {
   const double* w = state.inverse_masses.data();
   for (std::size_t c = 0; c + 1 < colour_begin_.size(); ++c) {
     const std::size_t first = colour_begin_[c];
-    context.parallel->forChunks(
+    context.parallel->forEqualParts(
         colour_begin_[c + 1] - first, kBatchesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
           solveSpringBatches(batches_.data() + first + begin, end - begin, compliance_scale, step, damped,
                              context.accumulate_lambda ? lambda_.data() + first + begin : nullptr, x,
@@ -535,7 +536,7 @@ void StrainTriangleStage::solve(SolverState& state, const SubstepContext& contex
     const bool damped = options.strain_damping > 0.0;
     for (std::size_t c = 0; c + 1 < colour_begin_.size(); ++c) {
       const std::size_t first = colour_begin_[c];
-      context.parallel->forChunks(
+      context.parallel->forEqualParts(
           colour_begin_[c + 1] - first, kBatchesPerChunk,
           [&](std::size_t, std::size_t begin, std::size_t end) {
             solveGreenStrainBatches(

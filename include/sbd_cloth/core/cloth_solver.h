@@ -190,7 +190,8 @@ class ClothSolver {
   std::vector<KinematicGroup> groups_;
 
   std::unique_ptr<ParallelChunks> parallel_;  // the threads of options_.threads
-  /// Vertices per parallel chunk of the per-vertex loops: fixed, so results do not depend on the threads.
+  /// Vertices per chunk of the velocity update, whose damping sums are kept per chunk: fixed, so that the
+  /// sums do not depend on the threads (and the fewest a thread gets in the other per-vertex loops).
   static constexpr std::size_t kVerticesPerChunk = 2048;
   struct DampingSums {  // one chunk's share of the free vertices' sums about the origin (updateVelocities())
     double mass = 0.0;

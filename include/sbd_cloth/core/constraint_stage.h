@@ -59,7 +59,8 @@ struct SolverState {
 /// once on several threads, and returns when all are done. The chunk bounds depend only on count and chunk,
 /// never on the thread count; bodies of one call must write disjoint data (e.g. the batches of one colour of
 /// a vertex-disjoint colouring), so the result does not depend on the thread count either. A reduction keeps
-/// one partial result per chunk index and adds them up in chunk order after the call.
+/// one partial result per chunk index and adds them up in chunk order after the call. forEqualParts() is for
+/// the loops without a reduction: there the bounds may follow the thread count.
 class ParallelChunks {
  public:
   /// A reference to a callable body(chunk_index, begin, end), valid for one forChunks() call (no allocation,
@@ -82,6 +83,15 @@ class ParallelChunks {
   virtual ~ParallelChunks() = default;
   virtual int threads() const = 0;
   virtual void forChunks(std::size_t count, std::size_t chunk, const ChunkBody& body) const = 0;
+  /// forChunks() over one equal part per thread (at least `minimum` items each). Only for bodies that write
+  /// disjoint data and keep nothing per chunk: their results do not depend on where the chunks begin, so the
+  /// bounds may follow the thread count. Fixed chunks of forChunks() that do not divide into the threads
+  /// leave one thread with more (five chunks on two threads: three and two) and the other waiting for it.
+  void forEqualParts(std::size_t count, std::size_t minimum, const ChunkBody& body) const {
+    const auto parts = static_cast<std::size_t>(threads() < 1 ? 1 : threads());
+    const std::size_t part = (count + parts - 1) / parts;
+    forChunks(count, part < minimum ? minimum : part, body);
+  }
 };
 
 /// Per-substep constants every stage may need.
