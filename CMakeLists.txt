@@ -167,6 +167,9 @@ if(CATKIN_ENABLE_TESTING)
     target_compile_options(${core_test} PRIVATE ${SBD_CLOTH_WARNINGS})
     target_compile_definitions(${core_test} PRIVATE SBD_CLOTH_TEST_DATA="${PROJECT_SOURCE_DIR}/test/data")
   endforeach()
+  # test_solver checks the solver's threads (src/core/parallel.h) directly, with TBB limited by its global_control.
+  target_include_directories(test_solver PRIVATE src/core)
+  target_link_libraries(test_solver TBB::tbb)
   # The batched strain and spring kernels' tests read the private headers src/core/*_batch.h.
   foreach(kernel_test test_strain_triangle test_bending)
     target_include_directories(${kernel_test} PRIVATE src/core)

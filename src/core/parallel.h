@@ -22,11 +22,17 @@ class TbbChunks : public ParallelChunks {
   ~TbbChunks() override;
   int threads() const override { return threads_; }
   void forChunks(std::size_t count, std::size_t chunk, const ChunkBody& body) const override;
+  /// One parallel region for all the colours instead of one per colour (see parallel.cpp).
+  void forColours(const std::size_t* colour_begin, std::size_t colours, std::size_t minimum,
+                  const ChunkBody& body) const override;
 
  private:
   int threads_;
   struct Arena;
   std::unique_ptr<Arena> arena_;  // null for one thread: chunks then run inline, in order
+  /// forColours()'s counters, kept between calls so that stepping allocates nothing.
+  struct ColourSweep;
+  std::unique_ptr<ColourSweep> sweep_;
 };
 
 /// SolverOptions::threads resolved: 0 = the cores this process may use.

@@ -210,15 +210,12 @@ void SpringStage::solve(SolverState& state, const SubstepContext& context) {
   double* x = state.positions[0].data();
   const double* previous = state.previous_positions[0].data();
   const double* w = state.inverse_masses.data();
-  for (std::size_t c = 0; c + 1 < colour_begin_.size(); ++c) {
-    const std::size_t first = colour_begin_[c];
-    context.parallel->forEqualParts(
-        colour_begin_[c + 1] - first, kBatchesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
-          solveSpringBatches(batches_.data() + first + begin, end - begin, compliance_scale, step, damped,
-                             context.accumulate_lambda ? lambda_.data() + first + begin : nullptr, x,
-                             previous, w);
-        });
-  }
+  context.parallel->forColours(
+      colour_begin_.data(), colourCount(), kBatchesPerChunk,
+      [&](std::size_t, std::size_t begin, std::size_t end) {
+        solveSpringBatches(batches_.data() + begin, end - begin, compliance_scale, step, damped,
+                           context.accumulate_lambda ? lambda_.data() + begin : nullptr, x, previous, w);
+      });
   LambdaSource lambda{context.accumulate_lambda, held_lambda_.data(), {}};
   for (std::size_t k = 0; k < held_.size(); ++k) {
     const DistanceSpring& spring = held_[k];
@@ -534,18 +531,14 @@ void StrainTriangleStage::solve(SolverState& state, const SubstepContext& contex
     // Colour by colour; the batches of a colour share no vertex (held ones included), so they run in
     // parallel chunks and write disjoint positions and held impulses.
     const bool damped = options.strain_damping > 0.0;
-    for (std::size_t c = 0; c + 1 < colour_begin_.size(); ++c) {
-      const std::size_t first = colour_begin_[c];
-      context.parallel->forEqualParts(
-          colour_begin_[c + 1] - first, kBatchesPerChunk,
-          [&](std::size_t, std::size_t begin, std::size_t end) {
-            solveGreenStrainBatches(
-                batches_.data() + first + begin, end - begin, substep, damped,
-                context.accumulate_lambda ? batch_lambda_.data() + first + begin : nullptr,
-                state.positions[0].data(), state.previous_positions[0].data(), state.inverse_masses.data(),
-                state.held_impulse[0].data());
-          });
-    }
+    context.parallel->forColours(colour_begin_.data(), colourCount(), kBatchesPerChunk,
+                                 [&](std::size_t, std::size_t begin, std::size_t end) {
+                                   solveGreenStrainBatches(
+                                       batches_.data() + begin, end - begin, substep, damped,
+                                       context.accumulate_lambda ? batch_lambda_.data() + begin : nullptr,
+                                       state.positions[0].data(), state.previous_positions[0].data(),
+                                       state.inverse_masses.data(), state.held_impulse[0].data());
+                                 });
     return;
   }
   // Normalised variants: the reference kernel, one triangle at a time, in the same colour order.

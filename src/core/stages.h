@@ -187,6 +187,8 @@ class StrainTriangleStage : public ConstraintStage {
   std::size_t constraintCount() const override { return 3 * triangles_.size(); }
   void beginSubstep(const SolverState& state, const SubstepContext& context) override;
   void solve(SolverState& state, const SubstepContext& context) override;
+  /// Colours of the strain triangles.
+  std::size_t colourCount() const { return colour_begin_.empty() ? 0 : colour_begin_.size() - 1; }
 
  private:
   void buildSolveOrder(std::size_t vertex_count);

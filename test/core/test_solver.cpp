@@ -1,6 +1,7 @@
 // ClothSolver: physical outcomes (free fall, hanging drapes, pins, grasps, forces, contact, friction),
 // independence of the time discretisation, robustness on degenerate states, determinism.
 #include <gtest/gtest.h>
+#include <oneapi/tbb/global_control.h>
 #include <sbd_cloth/core/cloth_solver.h>
 #include <sbd_cloth/core/topology.h>
 
@@ -14,6 +15,8 @@
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "parallel.h"  // src/core: the solver's threads
 
 // Counts heap allocations so a test can check that stepping allocates nothing. Every form of the ordinary
 // operators is replaced, so that each allocation and its release go through the same malloc / free pair (the
@@ -570,6 +573,46 @@ TEST(ClothSolver, EveryThreadCountGivesBitIdenticalStates) {
   SolverOptions options;
   options.threads = -1;
   EXPECT_EQ(options.validate(), "threads must be >= 0 (0 = all cores), got -1");
+}
+
+// The colour sweep on several threads (TbbChunks::forColours(), the springs' and strain triangles'
+// Gauss-Seidel order): every item exactly once, in the parts of its own colour, and no part of a colour
+// before every part of the colours before it has ended, empty colours included; also when TBB may run one
+// thread in all, so that no worker ever joins the sweep and the calling thread has to take every part.
+TEST(TbbChunks, AColourSweepRunsEveryItemOnceAndTheColoursOneAfterAnother) {
+  const std::vector<std::size_t> colour_begin = {0, 300, 300, 301, 1000, 1000, 1500, 1501};
+  const std::size_t colours = colour_begin.size() - 1, items = colour_begin.back();
+  auto sweep = [&](const TbbChunks& chunks, const char* what) {
+    for (int repeat = 0; repeat < 50; ++repeat) {
+      std::vector<std::atomic<int>> visits(items);
+      std::vector<std::atomic<std::size_t>> finished(colours);  // items of each colour done
+      std::atomic<int> early{0}, outside{0};
+      chunks.forColours(colour_begin.data(), colours, 16,
+                        [&](std::size_t c, std::size_t begin, std::size_t end) {
+                          for (std::size_t earlier = 0; earlier < c; ++earlier) {
+                            if (finished[earlier].load() != colour_begin[earlier + 1] - colour_begin[earlier])
+                              ++early;
+                          }
+                          if (begin < colour_begin[c] || end > colour_begin[c + 1] || !(begin < end))
+                            ++outside;
+                          double work = 0.0;  // long enough for a colour's parts to overlap on two threads
+                          for (std::size_t i = begin; i < end; ++i) {
+                            for (int k = 0; k < 200; ++k) work += std::sqrt(static_cast<double>(i + k));
+                            ++visits[i];
+                          }
+                          if (!(work > 0.0)) ++outside;
+                          finished[c] += end - begin;
+                        });
+      ASSERT_EQ(early.load(), 0) << what;
+      ASSERT_EQ(outside.load(), 0) << what;
+      for (std::size_t i = 0; i < items; ++i) ASSERT_EQ(visits[i].load(), 1) << what << ", item " << i;
+    }
+  };
+  sweep(TbbChunks(2), "2 threads");
+  sweep(TbbChunks(3), "3 threads");
+  sweep(TbbChunks(1), "1 thread");
+  const oneapi::tbb::global_control one_thread(oneapi::tbb::global_control::max_allowed_parallelism, 1);
+  sweep(TbbChunks(2), "2 threads, TBB limited to one");
 }
 
 TEST(ClothSolver, SteppingAllocatesNothing) {

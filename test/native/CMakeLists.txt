@@ -73,7 +73,7 @@ foreach(core_test test_mesh test_topology test_strain_triangle test_obstacles te
                   test_bending test_extremes test_self_collision test_bending_rigidity
                   test_fold_stops)
   add_executable(${core_test}_sanitized ${REPO}/test/core/${core_test}.cpp)
-  target_link_libraries(${core_test}_sanitized core_sanitized GTest::gtest_main)
+  target_link_libraries(${core_test}_sanitized core_sanitized GTest::gtest_main TBB::tbb)
   target_compile_definitions(${core_test}_sanitized PRIVATE SBD_CLOTH_TEST_DATA="${REPO}/test/data")
   target_include_directories(${core_test}_sanitized PRIVATE ${REPO}/src/core)
   add_test(NAME ${core_test}_sanitized COMMAND ${core_test}_sanitized ${${core_test}_sanitized_arguments})
@@ -102,7 +102,7 @@ foreach(core_test test_strain_triangle test_bending test_solver test_self_collis
   add_executable(${core_test}_scalar ${REPO}/test/core/${core_test}.cpp)
   target_include_directories(${core_test}_scalar PRIVATE ${REPO}/src/core)
   target_compile_options(${core_test}_scalar PRIVATE -O2)
-  target_link_libraries(${core_test}_scalar core_scalar GTest::gtest_main)
+  target_link_libraries(${core_test}_scalar core_scalar GTest::gtest_main TBB::tbb)
   target_compile_definitions(${core_test}_scalar PRIVATE SBD_CLOTH_TEST_DATA="${REPO}/test/data")
   add_test(NAME ${core_test}_scalar COMMAND ${core_test}_scalar)
   set_tests_properties(${core_test}_scalar PROPERTIES WORKING_DIRECTORY ${REPO}/test/data)

@@ -83,6 +83,20 @@ class ParallelChunks {
   virtual ~ParallelChunks() = default;
   virtual int threads() const = 0;
   virtual void forChunks(std::size_t count, std::size_t chunk, const ChunkBody& body) const = 0;
+  /// A sweep over colours in order: colour c is the range [colour_begin[c], colour_begin[c + 1]) of a
+  /// colouring whose members of one colour write disjoint data (vertex-disjoint batches), and body(c, begin,
+  /// end) gets absolute bounds within it, at least `minimum` items each (the last part of a colour may have
+  /// fewer). Every part of colour c ends before any of colour c + 1 begins, so the result is that of the
+  /// colours one after another, for every thread count. The default runs one forEqualParts() per colour.
+  virtual void forColours(const std::size_t* colour_begin, std::size_t colours, std::size_t minimum,
+                          const ChunkBody& body) const {
+    for (std::size_t c = 0; c < colours; ++c) {
+      const std::size_t first = colour_begin[c];
+      forEqualParts(
+          colour_begin[c + 1] - first, minimum,
+          [&](std::size_t, std::size_t begin, std::size_t end) { body(c, first + begin, first + end); });
+    }
+  }
   /// forChunks() over one equal part per thread (at least `minimum` items each). Only for bodies that write
   /// disjoint data and keep nothing per chunk: their results do not depend on where the chunks begin, so the
   /// bounds may follow the thread count. Fixed chunks of forChunks() that do not divide into the threads
