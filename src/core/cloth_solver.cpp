@@ -203,7 +203,7 @@ const StepMetrics& ClothSolver::step(double dt) {
   }
   good_positions_ = state_.positions;
   time_ += dt;
-  metrics_calculator_->compute(state_.positions, state_.velocities, masses_, &metrics_);
+  metrics_calculator_->compute(state_.positions, state_.velocities, masses_, &metrics_, parallel_.get());
   metrics_.self_contacts = self_collision_->contacts();
   metrics_.self_collision_time = self_collision_->time();
   metrics_.step_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

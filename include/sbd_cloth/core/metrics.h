@@ -8,6 +8,8 @@
 
 namespace sbd_cloth {
 
+class ParallelChunks;  // constraint_stage.h
+
 struct StepMetrics {
   double max_stretch = 1.0;       ///< max over edges of current length / rest length
   double mean_stretch = 1.0;      ///< mean over edges of current length / rest length
@@ -34,16 +36,27 @@ class MetricsCalculator {
   MetricsCalculator(const MeshTopology& topology, const std::vector<Vec3>& rest_positions,
                     const std::vector<StrainTriangleRest>& triangles);
 
-  /// Fills the geometric and energy fields of `metrics` (not step_time / recovered / recoveries).
+  /// Fills the geometric and energy fields of `metrics` (not step_time / recovered / recoveries). The edges,
+  /// triangles and vertices are taken in kChunks chunks of fixed bounds, on the threads of `parallel` if
+  /// given, and the chunks' sums are added in chunk order: the same metrics with and without threads.
   void compute(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities,
-               const std::vector<double>& masses, StepMetrics* metrics);
+               const std::vector<double>& masses, StepMetrics* metrics,
+               const ParallelChunks* parallel = nullptr);
 
  private:
+  /// Chunks of every pass (a multiple of the usual thread counts, so that two or four threads get equal
+  /// shares).
+  static constexpr std::size_t kChunks = 16;
+  struct ChunkResult {  // one chunk's share of the metrics
+    double max_stretch = 0.0, stretch_sum = 0.0, max_strain = 0.0, min_area_ratio = 0.0, kinetic = 0.0;
+    int over_10pct = 0, degenerate = 0;
+  };
   const MeshTopology& topology_;
   const std::vector<StrainTriangleRest>& triangles_;
   std::vector<double> inverse_rest_lengths_;
   std::vector<Vec3> normals_;     // scratch, one per triangle
   std::vector<char> degenerate_;  // scratch, one per triangle
+  std::vector<ChunkResult> chunk_results_;
 };
 
 /// Triangle-triangle intersection test (Moeller 1997, "A fast triangle-triangle intersection test"):
