@@ -58,9 +58,10 @@ solver:
   # "Stretch limit"). Far beyond cloth hanging under its own weight at every preset; raise it for a knit that a
   # grasp pulls further than 20 %. Default: 1.2. Live-tunable.
   stretch_limit: 1.2
-  # Solver threads (integer >= 0; 0 = all cores). Every count gives bit-identical results. Default: 1 (measured:
-  # on a loaded 2-core machine the second thread pays less than the marker thread it competes with, see
-  # docs/results.md "Speed"). Fixed after start-up.
+  # Solver threads (integer >= 0; 0 = all cores). Every count gives bit-identical results. Default: 1 (the
+  # second core is the marker thread's and rviz's; on a loaded 2-core machine the second thread pays less than
+  # they lose). 2 runs a 100 x 100 cloth at 60 Hz in real time where a core is free (real-time factor 1.000
+  # against 0.915, docs/results.md "Speed"). Fixed after start-up.
   threads: 1
   # Gravity [x, y, z] in the cloth frame, m/s^2 (finite). Default: [0.0, 0.0, -9.81]. Live-tunable.
   gravity: [0.0, 0.0, -9.81]
