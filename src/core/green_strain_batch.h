@@ -278,9 +278,13 @@ SBD_CLOTH_ALWAYS_INLINE inline void solveGreenStrainBatch(const GreenStrainBatch
   bool any_held = false;
   for (int lane = 0; lane < count; ++lane)
     any_held |= w[0][lane] == 0.0 || w[1][lane] == 0.0 || w[2][lane] == 0.0;
-  L3 impulse[3] = {};
-
   const Lanes zero = kernel::broadcast(0.0);
+  // The held corners' impulses, zeroed, summed and stored only in a batch with a held corner: zeroed in every
+  // batch, their 576 bytes were a `rep stos` that held 4 % of the kernel's samples.
+  L3 impulse[3];
+  if (any_held) {
+    for (L3& corner : impulse) corner = {zero, zero, zero};
+  }
   const Lanes one = kernel::broadcast(1.0);
   auto delta_lambda = [&](int c, const Lanes& value, const Lanes& weighted_gradient, const Lanes& rate,
                           double alpha_tilde_per_area, double gamma_per_area) SBD_CLOTH_ALWAYS_INLINE {
