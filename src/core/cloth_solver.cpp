@@ -162,8 +162,7 @@ void ClothSolver::setOptions(const SolverOptions& options) {
   if (options_.self_collision.enabled) self_collision_->enable(selfCollisionThickness());
 }
 
-// --- stepping
-// ---------------------------------------------------------------------------------------------------
+// --- stepping ----------------------------------------------------------------------------------------------
 
 const StepMetrics& ClothSolver::step(double dt) {
   if (!(std::isfinite(dt) && dt > 0.0)) {
@@ -350,8 +349,7 @@ bool ClothSolver::stateIsFinite() const {
   return true;
 }
 
-// --- attachments
-// ------------------------------------------------------------------------------------------------
+// --- attachments -------------------------------------------------------------------------------------------
 
 void ClothSolver::checkVertex(VertexIndex v) const {
   if (v < 0 || static_cast<std::size_t>(v) >= state_.positions.size()) {

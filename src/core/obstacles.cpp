@@ -322,8 +322,7 @@ Isometry3 interpolatePose(const Isometry3& from, const Isometry3& to, double fra
   return pose;
 }
 
-// --- the contact stage
-// ---------------------------------------------------------------------------------------------
+// --- the contact stage -------------------------------------------------------------------------------------
 
 namespace {
 

@@ -46,8 +46,7 @@ void TbbChunks::forChunks(std::size_t count, std::size_t chunk, const ChunkBody&
   });
 }
 
-// --- forColours
-// ---------------------------------------------------------------------------------------------
+// --- forColours --------------------------------------------------------------------------------------------
 //
 // A Gauss-Seidel sweep over colours (the 100 x 100 lod springs have 17, the strain triangles 8) as one
 // parallel_for per colour forks and joins the arena's threads 25 times a substep for 20-40 us of work per
@@ -59,7 +58,7 @@ void TbbChunks::forChunks(std::size_t count, std::size_t chunk, const ChunkBody&
 // is not there. Taking the same part of every colour keeps each thread on the same vertices colour after
 // colour and substep after substep (the colours' halves split the grid at the same rows): chunks of 64 or 16
 // batches handed out in turn moved the cloth's data between the cores and made the two-thread step 1.2x and
-// 1.7x slower than one parallel_for per colour, where this is 0.94x of it (docs/results.md, "Speed"). The
+// 1.7x slower than one parallel_for per colour, where this is 0.96x of it (docs/results.md, "Speed"). The
 // parts of a colour write disjoint data, so the result does not depend on who runs them.
 
 namespace {
