@@ -100,7 +100,17 @@ void TbbChunks::forColours(const std::size_t* colour_begin, std::size_t colours,
     ParallelChunks::forColours(colour_begin, colours, minimum, body);
     return;
   }
-  const auto parts = static_cast<std::size_t>(threads_);
+  // No more participants than the largest colour has parts of `minimum` items: on many cores the others would
+  // only take empty parts and wait at every colour.
+  minimum = std::max<std::size_t>(minimum, 1);
+  std::size_t largest = 0;
+  for (std::size_t c = 0; c < colours; ++c)
+    largest = std::max(largest, colour_begin[c + 1] - colour_begin[c]);
+  const std::size_t parts = std::min(static_cast<std::size_t>(threads_), (largest + minimum - 1) / minimum);
+  if (parts <= 1) {
+    ParallelChunks::forColours(colour_begin, colours, minimum, body);
+    return;
+  }
   ColourSweep& sweep = *sweep_;
   sweep.reset(colours, parts);  // published to the workers by the region's start
   auto participate = [&](std::size_t p) {
@@ -110,7 +120,11 @@ void TbbChunks::forColours(const std::size_t* colour_begin, std::size_t colours,
       const std::size_t part_size = std::max(minimum, (count + parts - 1) / parts);
       for (std::size_t q = 0; q < parts; ++q) {
         const std::size_t part = (p + q) % parts;
-        if (sweep.taken[c * parts + part].value.exchange(1, std::memory_order_acq_rel) != 0) continue;
+        // A load first: the exchange takes the cache line from the other cores even when it finds the part
+        // taken.
+        std::atomic<std::size_t>& taken = sweep.taken[c * parts + part].value;
+        if (taken.load(std::memory_order_relaxed) != 0 || taken.exchange(1, std::memory_order_acq_rel) != 0)
+          continue;
         const std::size_t begin = std::min(count, part * part_size), end = std::min(count, begin + part_size);
         if (begin < end) body(c, first + begin, first + end);
         sweep.done[c].value.fetch_add(1, std::memory_order_release);

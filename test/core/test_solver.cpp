@@ -610,6 +610,7 @@ TEST(TbbChunks, AColourSweepRunsEveryItemOnceAndTheColoursOneAfterAnother) {
   };
   sweep(TbbChunks(2), "2 threads");
   sweep(TbbChunks(3), "3 threads");
+  sweep(TbbChunks(8), "8 threads");  // more threads than cores: waits for parts whose thread is not running
   sweep(TbbChunks(1), "1 thread");
   const oneapi::tbb::global_control one_thread(oneapi::tbb::global_control::max_allowed_parallelism, 1);
   sweep(TbbChunks(2), "2 threads, TBB limited to one");
