@@ -1184,29 +1184,57 @@ void SelfCollision::leafPairs(int a, int b) {
     }
     return kept_count;
   };
-  int kept_vertices[3 * kLeafTriangles], kept_triangles[kLeafTriangles];
+  // A local re-find keeps only the pairs with a vertex that left its path (emitVertexTriangle() and
+  // emitEdgeEdge() pass over the others), so there a primitive without such a vertex is paired only with the
+  // other leaf's primitives that have one, in the same order: the same candidates for a fraction of the calls
+  // (a dirty leaf holds a few left vertices among its dozen).
+  int kept_vertices[3 * kLeafTriangles], kept_triangles[kLeafTriangles], moved_triangles[kLeafTriangles];
   auto vertices_against = [&](const Node& owner, const Node& other, const MotionBox* other_triangles) {
     const int vertex_count = reaching_vertices(owner, other.motion, kept_vertices);
     if (vertex_count == 0) return;
     const int triangle_count =
         reaching(other_triangles, other.triangle_end - other.triangle_begin, owner.motion, kept_triangles);
+    int moved_count = 0;
+    if (local_) {
+      for (int q = 0; q < triangle_count; ++q) {
+        const Triangle& tri = ordered_triangle_vertices_[other.triangle_begin + kept_triangles[q]];
+        if (is_left_[tri[0]] || is_left_[tri[1]] || is_left_[tri[2]]) moved_triangles[moved_count++] = q;
+      }
+    }
     for (int p = 0; p < vertex_count; ++p) {
       const int v = owned_vertices_[kept_vertices[p]];
-      for (int q = 0; q < triangle_count; ++q) {
-        const int k = kept_triangles[q];
+      const bool all = !local_ || is_left_[v];
+      for (int r = 0; r < (all ? triangle_count : moved_count); ++r) {
+        const int k = kept_triangles[all ? r : moved_triangles[r]];
         emitVertexTriangle(v, ordered_triangles_[other.triangle_begin + k], other_triangles[k]);
       }
     }
   };
   vertices_against(x, y, y_triangle_boxes);
   if (a != b) vertices_against(y, x, x_triangles);
-  int kept_x_edges[3 * kLeafTriangles], kept_y_edges[3 * kLeafTriangles];
+  int kept_x_edges[3 * kLeafTriangles], kept_y_edges[3 * kLeafTriangles], moved_y_edges[3 * kLeafTriangles];
   const int x_edge_count = reaching(x_edges, x.edge_end - x.edge_begin, y.motion, kept_x_edges);
   const int y_edge_count = reaching(y_edge_boxes, y.edge_end - y.edge_begin, x.motion, kept_y_edges);
+  auto moved_edge = [this](const Node& owner, int i) {
+    const Edge& edge = owned_edge_vertices_[owner.edge_begin + i];
+    return is_left_[edge.a] || is_left_[edge.b];
+  };
+  int moved_y_count = 0;
+  if (local_) {
+    for (int q = 0; q < y_edge_count; ++q) {
+      if (moved_edge(y, kept_y_edges[q])) moved_y_edges[moved_y_count++] = q;
+    }
+  }
   for (int p = 0; p < x_edge_count; ++p) {
     const int i = kept_x_edges[p];
+    const bool all = !local_ || moved_edge(x, i);
     // Within one leaf each pair once (kept lists are then the whole ranges, in order).
-    for (int q = (a == b ? p + 1 : 0); q < y_edge_count; ++q) {
+    const int first = a == b ? p + 1 : 0;
+    int r = all ? first
+                : static_cast<int>(std::lower_bound(moved_y_edges, moved_y_edges + moved_y_count, first) -
+                                   moved_y_edges);
+    for (; r < (all ? y_edge_count : moved_y_count); ++r) {
+      const int q = all ? r : moved_y_edges[r];
       const int j = kept_y_edges[q];
       const int e = owned_edges_[x.edge_begin + i], f = owned_edges_[y.edge_begin + j];
       const MotionBox &e_box = x_edges[i], &f_box = y_edge_boxes[j];
