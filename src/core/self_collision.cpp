@@ -431,12 +431,12 @@ SelfCollision::SelfCollision(const std::vector<Triangle>& triangles, const MeshT
 }
 
 // FleX's rule (Macklin et al. 2014, section 7.1): pairs closer than the contact distance in the rest shape
-// never collide, so a flat or gently curved cloth does not push itself apart, and the contacts that remain are
-// between parts that are far apart along the cloth (layers). Here with vertex-triangle and edge-edge rest
+// never collide, so a flat or gently curved cloth does not push itself apart, and the contacts that remain
+// are between parts that are far apart along the cloth (layers). Here with vertex-triangle and edge-edge rest
 // distances; a primitive's own triangles and edges are at distance 0 and therefore always excluded. The
-// radius is 1.5 thicknesses rather than one: the thickness plus two slacks (findCandidates), so that a cloth
-// in its rest shape has no candidate pairs at all, and still below a regular grid's spacing (about 1.75
-// thicknesses at the default), so that every pair of vertices one quad apart keeps colliding.
+// radius is 1.5 thicknesses rather than one: more than the thickness plus two slacks (findCandidates), so
+// that a cloth in its rest shape has no candidate pairs at all, and still below a regular grid's spacing
+// (about 1.75 thicknesses at the default), so that every pair of vertices one quad apart keeps colliding.
 void SelfCollision::buildRestFilter() {
   const double radius = kRestFilterRadius * thickness_;
   std::vector<Box> vertex_boxes(rest_positions_.size()), triangle_boxes(triangles_.size()),
@@ -594,6 +594,16 @@ void SelfCollision::buildHierarchy() {
     if (node.left >= 0) continue;
     for (int k = node.triangle_begin; k < node.triangle_end; ++k)
       for (VertexIndex v : triangles_[ordered_triangles_[k]]) leaves_of_vertex[v].push_back(static_cast<int>(n));
+  }
+  vertex_leaf_offsets_.assign(1, 0);
+  vertex_leaves_.clear();
+  for (const std::vector<int>& leaves : leaves_of_vertex) {
+    vertex_leaves_.insert(vertex_leaves_.end(), leaves.begin(), leaves.end());
+    vertex_leaf_offsets_.push_back(static_cast<int>(vertex_leaves_.size()));
+  }
+  parents_.assign(nodes_.size(), -1);
+  for (std::size_t n = 0; n < nodes_.size(); ++n) {
+    if (nodes_[n].left >= 0) parents_[nodes_[n].left] = parents_[nodes_[n].right] = static_cast<int>(n);
   }
   adjacent_leaf_offsets_.assign(1, 0);
   adjacent_leaves_.clear();
@@ -888,7 +898,14 @@ void SelfCollision::findCandidates(const std::vector<Vec3>& positions, const std
     edge_edge_.clear();
   }
   if (nodes_.empty()) return;
-  refit();
+  test_time_ = start_time;
+  if (local_) {
+    refitLeft(vertices, start_time);
+  } else {
+    query_time_ = start_time;
+    full_leaf_pairs_ = 0;
+    refit();
+  }
   selfPairs(0);
   if (local_) {
     for (int v : vertices) is_left_[v] = 0;
@@ -937,9 +954,7 @@ void mergeCones(const Vec3& axis_a, double angle_a, const Vec3& axis_b, double a
 // now and at the horizon's end (the path between is close to straight over two steps), each widened by the
 // tilt the slack allows.
 void SelfCollision::refit() {
-  // Every vertex's motion box at the query time (step_start_; a local re-find moves it to the substep's start,
-  // which changes every path's remaining displacement, so all are recomputed: one pass over the vertices).
-  const double horizon = horizon_end_ - step_start_, from = step_start_ - origin_time_;
+  // Every vertex's motion box at the query time (query_time_): one pass over the vertices.
   vertex_motion_.resize(rest_positions_.size());
   query_positions_.resize(rest_positions_.size());
   // Room for every leaf's boxes, reserved at the first refit (so that a disabled self-collision holds none)
@@ -953,103 +968,163 @@ void SelfCollision::refit() {
   triangle_motion_.clear();
   edge_motion_.clear();
   ++refits_;
-  for (std::size_t v = 0; v < rest_positions_.size(); ++v) {
-    const Vec3 start = predicted(static_cast<int>(v), step_start_);
-    query_positions_[v] = start;
-    const Vec3 margin = Vec3::Constant(slack_[v] + 0.5 * thickness_);
-    const Vec3 linear = (velocity_[v] + from * acceleration_[v]) * horizon;
-    const Vec3 quadratic = (0.5 * horizon * horizon) * acceleration_[v];
-    vertex_motion_[v] = MotionBox::of(start - margin, start + margin, linear, quadratic);
+  for (std::size_t v = 0; v < rest_positions_.size(); ++v) updateVertexMotion(static_cast<int>(v));
+  for (int index : dirty_nodes_) nodes_[index].dirty = false;
+  dirty_nodes_.clear();
+  for (int index = static_cast<int>(nodes_.size()) - 1; index >= 0; --index)
+    refitNode(index, query_positions_, true);
+}
+
+// A local re-find refits what its vertices' new paths change. In a cloth that is flat or gently curved almost
+// everywhere (the latest full build visited fewer leaf pairs than the hierarchy has leaves) it keeps the
+// query time of that build, so that only the left vertices get new motion boxes (their new paths, which start
+// later, extended back to the query time: a box that holds more, never less) and only their leaves and those
+// leaves' ancestors are refitted; their cones are taken from the positions at the re-find's start (`now`) and
+// at the horizon's end, as a full build takes them at its own start, and the pairs' exact tests at `now`
+// (test_time_). Before, every re-find moved the query time to its start and refitted every vertex and node:
+// 0.9 ms at 100 x 100, nearly all of a re-find in a cloth without contacts, which a slack of a tenth of the
+// thickness makes re-find at most substeps (the 100 x 100 curtain: 1.32-1.38x its step without self-collision
+// instead of 1.17x). In a cloth curved or folded as a whole (a cloth swinging from a corner: 5-6 leaf pairs
+// per leaf) the traversal costs more than that refit, and the boxes kept at the query time are looser by the
+// motion since (8-12 % slower there), so the re-find moves the query time and refits every vertex and node
+// as before, the cones only of the nodes that hold left vertices.
+void SelfCollision::refitLeft(const std::vector<int>& vertices, double now) {
+  for (int index : dirty_nodes_) nodes_[index].dirty = false;
+  dirty_nodes_.clear();
+  for (int v : vertices) {
+    for (int k = vertex_leaf_offsets_[v]; k < vertex_leaf_offsets_[v + 1]; ++k) {
+      for (int index = vertex_leaves_[k]; index >= 0 && !nodes_[index].dirty; index = parents_[index]) {
+        nodes_[index].dirty = true;
+        dirty_nodes_.push_back(index);
+      }
+    }
   }
-  for (int index = static_cast<int>(nodes_.size()) - 1; index >= 0; --index) {
-    Node& node = nodes_[index];
-    node.dirty = false;
-    if (node.left >= 0) {
-      const Node &a = nodes_[node.left], &b = nodes_[node.right];
-      node.motion = a.motion;
-      node.motion.add(b.motion);
-      node.dirty = a.dirty || b.dirty;
-      if (!local_ || node.dirty) mergeCones(a.axis, a.angle, b.axis, b.angle, &node.axis, &node.angle);
+  if (static_cast<std::size_t>(full_leaf_pairs_) * 2 > nodes_.size()) {
+    query_time_ = now;
+    triangle_motion_.clear();
+    edge_motion_.clear();
+    ++refits_;
+    for (std::size_t v = 0; v < rest_positions_.size(); ++v) updateVertexMotion(static_cast<int>(v));
+    for (int index = static_cast<int>(nodes_.size()) - 1; index >= 0; --index)
+      refitNode(index, query_positions_, nodes_[index].dirty);
+    return;
+  }
+  for (int v : vertices) updateVertexMotion(v);
+  // Children come after their parents in preorder, so descending indices refit bottom-up.
+  std::sort(dirty_nodes_.begin(), dirty_nodes_.end(), std::greater<int>());
+  cone_positions_.resize(rest_positions_.size());
+  for (int index : dirty_nodes_) {
+    if (nodes_[index].left >= 0) continue;
+    for (int k = leaf_vertex_offsets_[index]; k < leaf_vertex_offsets_[index + 1]; ++k) {
+      const int v = leaf_vertices_[k];
+      cone_positions_[v] = predicted(v, now);
+    }
+  }
+  for (int index : dirty_nodes_) {
+    refitNode(index, cone_positions_, true);
+    // Boxes a leaf pair already computed at this refit are computed again in place (their counts are fixed).
+    if (nodes_[index].left < 0 && leaf_boxes_[index].refit == refits_) computeLeafBoxes(index);
+  }
+}
+
+void SelfCollision::updateVertexMotion(int v) {
+  const double horizon = horizon_end_ - query_time_, from = query_time_ - origin_time_;
+  const Vec3 start = predicted(v, query_time_);
+  query_positions_[v] = start;
+  const Vec3 margin = Vec3::Constant(slack_[v] + 0.5 * thickness_);
+  const Vec3 linear = (velocity_[v] + from * acceleration_[v]) * horizon;
+  const Vec3 quadratic = (0.5 * horizon * horizon) * acceleration_[v];
+  vertex_motion_[v] = MotionBox::of(start - margin, start + margin, linear, quadratic);
+}
+
+// One node from its children (inner) or its vertices' boxes (leaf); the cone from `now` (positions at the
+// build's start) and end_positions_. A full refit (dirty_nodes_ empty) recomputes every cone; a local one
+// only those of the dirty nodes, which are the only nodes it visits.
+void SelfCollision::refitNode(int index, const std::vector<Vec3>& now, bool cone) {
+  Node& node = nodes_[index];
+  if (node.left >= 0) {
+    const Node &a = nodes_[node.left], &b = nodes_[node.right];
+    node.motion = a.motion;
+    node.motion.add(b.motion);
+    if (cone) mergeCones(a.axis, a.angle, b.axis, b.angle, &node.axis, &node.angle);
+    return;
+  }
+  node.motion = MotionBox::empty();
+  // The leaf's box holds its owned vertices and the triangles and edges that are not torn: a triangle
+  // stretched to kTornStretch times its rest size (grasps that jump apart) would make every box that holds it
+  // huge. Its owned vertices and edges belong to its triangles, so only a torn triangle leaves some to add.
+  bool torn[kLeafTriangles];
+  bool any_torn = false;
+  for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
+    const Triangle& tri = ordered_triangle_vertices_[k];
+    const Vec3 &a = now[tri[0]], &b = now[tri[1]], &c = now[tri[2]];
+    const double limit2 = ordered_torn_limit2_[k];
+    const bool is_torn =
+        (b - a).squaredNorm() > limit2 || (c - b).squaredNorm() > limit2 || (a - c).squaredNorm() > limit2;
+    torn[k - node.triangle_begin] = is_torn;
+    torn_[ordered_triangles_[k]] = is_torn;
+    any_torn = any_torn || is_torn;
+  }
+  const auto leaf_begin = leaf_vertices_.begin() + leaf_vertex_offsets_[index];
+  const auto leaf_end = leaf_vertices_.begin() + leaf_vertex_offsets_[index + 1];
+  if (!any_torn) {
+    for (auto v = leaf_begin; v != leaf_end; ++v) node.motion.add(vertex_motion_[*v]);
+  }
+  if (any_torn) {
+    for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
+      if (torn[k - node.triangle_begin]) continue;
+      for (VertexIndex v : ordered_triangle_vertices_[k]) node.motion.add(vertex_motion_[v]);
+    }
+  }
+  for (int i = node.edge_begin; i < node.edge_end; ++i) {
+    const Edge& edge = owned_edge_vertices_[i];
+    // Each edge is owned by one leaf, so every refit sets every edge's flag (read by emitEdgeEdge()).
+    const bool is_torn = (now[edge.a] - now[edge.b]).squaredNorm() > owned_edge_limit2_[i];
+    edge_torn_[owned_edges_[i]] = is_torn;
+    if (any_torn && !is_torn) {
+      node.motion.add(vertex_motion_[edge.a]);
+      node.motion.add(vertex_motion_[edge.b]);
+    }
+  }
+  if (any_torn) {
+    for (int i = node.vertex_begin; i < node.vertex_end; ++i)
+      node.motion.add(vertex_motion_[owned_vertices_[i]]);
+  }
+  if (!cone) return;
+  Vec3 normals[2 * kLeafTriangles];
+  double tilt = 0.0;
+  int count = 0;
+  Vec3 sum = Vec3::Zero();
+  bool degenerate = false;
+  for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
+    const Triangle& tri = ordered_triangle_vertices_[k];
+    if (torn[k - node.triangle_begin]) {
+      degenerate = true;  // a torn patch is not flat
       continue;
     }
-    node.motion = MotionBox::empty();
-    // The leaf's box holds its owned vertices and the triangles and edges that are not torn: a triangle
-    // stretched to kTornStretch times its rest size (grasps that jump apart) would make every box that holds it
-    // huge. Its owned vertices and edges belong to its triangles, so only a torn triangle leaves some to add.
-    bool torn[kLeafTriangles];
-    bool any_torn = false;
-    for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
-      const Triangle& tri = ordered_triangle_vertices_[k];
-      const Vec3 &a = query_positions_[tri[0]], &b = query_positions_[tri[1]], &c = query_positions_[tri[2]];
-      const double limit2 = ordered_torn_limit2_[k];
-      const bool is_torn =
-          (b - a).squaredNorm() > limit2 || (c - b).squaredNorm() > limit2 || (a - c).squaredNorm() > limit2;
-      torn[k - node.triangle_begin] = is_torn;
-      torn_[ordered_triangles_[k]] = is_torn;
-      any_torn = any_torn || is_torn;
-    }
-    const auto leaf_begin = leaf_vertices_.begin() + leaf_vertex_offsets_[index];
-    const auto leaf_end = leaf_vertices_.begin() + leaf_vertex_offsets_[index + 1];
-    for (auto v = leaf_begin; v != leaf_end; ++v) {
-      if (local_ && is_left_[*v]) node.dirty = true;
-      if (!any_torn) node.motion.add(vertex_motion_[*v]);
-    }
-    if (any_torn) {
-      for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
-        if (torn[k - node.triangle_begin]) continue;
-        for (VertexIndex v : ordered_triangle_vertices_[k]) node.motion.add(vertex_motion_[v]);
-      }
-    }
-    for (int i = node.edge_begin; i < node.edge_end; ++i) {
-      const Edge& edge = owned_edge_vertices_[i];
-      // Each edge is owned by one leaf, so every refit sets every edge's flag (read by emitEdgeEdge()).
-      const bool is_torn =
-          (query_positions_[edge.a] - query_positions_[edge.b]).squaredNorm() > owned_edge_limit2_[i];
-      edge_torn_[owned_edges_[i]] = is_torn;
-      if (any_torn && !is_torn) {
-        node.motion.add(vertex_motion_[edge.a]);
-        node.motion.add(vertex_motion_[edge.b]);
-      }
-    }
-    if (any_torn) {
-      for (int i = node.vertex_begin; i < node.vertex_end; ++i) node.motion.add(vertex_motion_[owned_vertices_[i]]);
-    }
-    if (local_ && !node.dirty) continue;  // a local re-find keeps the cones of the leaves it did not touch
-    Vec3 normals[2 * kLeafTriangles];
-    double tilt = 0.0;
-    int count = 0;
-    Vec3 sum = Vec3::Zero();
-    bool degenerate = false;
-    for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
-      const Triangle& tri = ordered_triangle_vertices_[k];
-      if (torn[k - node.triangle_begin]) {
-        degenerate = true;  // a torn patch is not flat
-        continue;
-      }
-      tilt = std::max(tilt, ordered_tilt_[k]);
-      const Vec3 &a = query_positions_[tri[0]], &b = query_positions_[tri[1]], &c = query_positions_[tri[2]];
-      const Vec3 now = (b - a).cross(c - a);
-      const Vec3 later = (end_positions_[tri[1]] - end_positions_[tri[0]])
-                             .cross(end_positions_[tri[2]] - end_positions_[tri[0]]);
-      const double now_norm = now.norm(), later_norm = later.norm();
-      if (!(now_norm > 0.0 && later_norm > 0.0)) {
-        degenerate = true;
-        continue;
-      }
-      normals[count++] = now / now_norm;
-      normals[count++] = later / later_norm;
-      sum += normals[count - 2] + normals[count - 1];
-    }
-    const double sum_norm = sum.norm();
-    if (degenerate || !(sum_norm > 0.0) || tilt >= M_PI) {
-      node.angle = M_PI;
+    tilt = std::max(tilt, ordered_tilt_[k]);
+    const Vec3 &a = now[tri[0]], &b = now[tri[1]], &c = now[tri[2]];
+    const Vec3 normal_now = (b - a).cross(c - a);
+    const Vec3 later = (end_positions_[tri[1]] - end_positions_[tri[0]])
+                           .cross(end_positions_[tri[2]] - end_positions_[tri[0]]);
+    const double now_norm = normal_now.norm(), later_norm = later.norm();
+    if (!(now_norm > 0.0 && later_norm > 0.0)) {
+      degenerate = true;
       continue;
     }
-    node.axis = sum / sum_norm;
-    double cosine = 1.0;
-    for (int k = 0; k < count; ++k) cosine = std::min(cosine, normals[k].dot(node.axis));
-    node.angle = std::min(M_PI, std::acos(std::clamp(cosine, -1.0, 1.0)) + tilt);
+    normals[count++] = normal_now / now_norm;
+    normals[count++] = later / later_norm;
+    sum += normals[count - 2] + normals[count - 1];
   }
+  const double sum_norm = sum.norm();
+  if (degenerate || !(sum_norm > 0.0) || tilt >= M_PI) {
+    node.angle = M_PI;
+    return;
+  }
+  node.axis = sum / sum_norm;
+  double cosine = 1.0;
+  for (int k = 0; k < count; ++k) cosine = std::min(cosine, normals[k].dot(node.axis));
+  node.angle = std::min(M_PI, std::acos(std::clamp(cosine, -1.0, 1.0)) + tilt);
 }
 
 // Self-collision culling by normal cones: a connected patch whose normals all lie within kFlatConeAngle of one
@@ -1136,18 +1211,29 @@ void SelfCollision::leafBoxes(int leaf) {
   cached.triangles = static_cast<int>(triangle_motion_.size());
   cached.edges = static_cast<int>(edge_motion_.size());
   const Node& node = nodes_[leaf];
+  // Within the capacity reserved at the first refit: each leaf appends once per refit.
+  triangle_motion_.resize(triangle_motion_.size() +
+                          static_cast<std::size_t>(node.triangle_end - node.triangle_begin));
+  edge_motion_.resize(edge_motion_.size() + static_cast<std::size_t>(node.edge_end - node.edge_begin));
+  computeLeafBoxes(leaf);
+}
+
+void SelfCollision::computeLeafBoxes(int leaf) {
+  const Node& node = nodes_[leaf];
+  MotionBox* triangle_box = triangle_motion_.data() + leaf_boxes_[leaf].triangles;
   for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
     const Triangle& tri = ordered_triangle_vertices_[k];
     MotionBox box = vertex_motion_[tri[0]];
     box.add(vertex_motion_[tri[1]]);
     box.add(vertex_motion_[tri[2]]);
-    triangle_motion_.push_back(box);
+    *triangle_box++ = box;
   }
+  MotionBox* edge_box = edge_motion_.data() + leaf_boxes_[leaf].edges;
   for (int i = node.edge_begin; i < node.edge_end; ++i) {
     const Edge& edge = owned_edge_vertices_[i];
     MotionBox box = vertex_motion_[edge.a];
     box.add(vertex_motion_[edge.b]);
-    edge_motion_.push_back(box);
+    *edge_box++ = box;
   }
 }
 
@@ -1155,6 +1241,7 @@ void SelfCollision::leafBoxes(int leaf) {
 // against every edge owned by the other; within one leaf, its own vertices against its triangles and its edge
 // pairs once.
 void SelfCollision::leafPairs(int a, int b) {
+  if (!local_) ++full_leaf_pairs_;
   const Node &x = nodes_[a], &y = nodes_[b];
   // The primitives' motion boxes, once per leaf and refit rather than once per primitive pair (both leaves
   // first: appending may move the arrays).
@@ -1264,8 +1351,8 @@ void SelfCollision::emitVertexTriangle(int v, int t, const MotionBox& triangle_m
   const double reach =
       thickness_ + slacks +
       std::max({relativeReach(v, tri[0]), relativeReach(v, tri[1]), relativeReach(v, tri[2])});
-  const double distance = pointTriangleDistance(query_positions_[v], query_positions_[tri[0]],
-                                                query_positions_[tri[1]], query_positions_[tri[2]]);
+  const double distance = pointTriangleDistance(testPosition(v), testPosition(tri[0]), testPosition(tri[1]),
+                                                testPosition(tri[2]));
   if (distance < reach) {
     const VertexIndex vertex = v;
     vertex_triangle_.push_back({pairKey(v, t), wakeTime(distance, slacks, &vertex, 1, tri.data(), 3)});
@@ -1288,8 +1375,8 @@ void SelfCollision::emitEdgeEdge(int e, int f, const MotionBox& first, const Mot
                        std::max({relativeReach(a.a, b.a), relativeReach(a.a, b.b), relativeReach(a.b, b.a),
                                  relativeReach(a.b, b.b)});
   double s, u;
-  const double distance_squared = closestPointsOfSegments(
-      query_positions_[a.a], query_positions_[a.b], query_positions_[b.a], query_positions_[b.b], &s, &u);
+  const double distance_squared = closestPointsOfSegments(testPosition(a.a), testPosition(a.b),
+                                                          testPosition(b.a), testPosition(b.b), &s, &u);
   if (distance_squared < reach * reach) {
     const VertexIndex first[2] = {a.a, a.b}, second[2] = {b.a, b.b};
     edge_edge_.push_back({pairKey(e, f), wakeTime(std::sqrt(distance_squared), slacks, first, 2, second, 2)});
@@ -1310,8 +1397,6 @@ int SelfCollision::solve(std::vector<Vec3>* positions, const std::vector<Vec3>& 
     // velocity and the step's acceleration, to the horizon's end; their pairs are found again.
     scratch_velocity_.resize(x.size());
     for (int v : left_) scratch_velocity_[v] = (x[v] - previous[v]) / h;
-    const double saved_start = step_start_;
-    step_start_ = substep_start;  // the candidates' distances are taken at the substep's start
     if (expired || left_.size() * 4 > x.size()) {
       // A new horizon, or most of the cloth left: a full build (cheaper than the bookkeeping).
       for (std::size_t v = 0; v < x.size(); ++v) scratch_velocity_[v] = (x[v] - previous[v]) / h;
@@ -1321,7 +1406,6 @@ int SelfCollision::solve(std::vector<Vec3>* positions, const std::vector<Vec3>& 
       }
     }
     findCandidates(previous, scratch_velocity_, substep_start, left_);
-    step_start_ = saved_start;
   }
   int contacts = 0;
   // Candidates that cannot be within the thickness by the substep's end are passed over; once the budget has

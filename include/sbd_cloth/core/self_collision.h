@@ -145,9 +145,17 @@ class SelfCollision {
   /// and the step's accelerations to the horizon's end, refits the hierarchy and finds their candidates.
   void findCandidates(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities,
                       double start_time, const std::vector<int>& vertices);
+  /// Every vertex's motion box at query_time_ and every node, bottom-up.
   void refit();
+  /// After `vertices` got new paths at `now` (s): the nodes that hold them are marked dirty and refitted,
+  /// with their cones from the positions at `now`; either every vertex's motion box is moved to `now` or only
+  /// theirs are updated at the kept query time (see self_collision.cpp).
+  void refitLeft(const std::vector<int>& vertices, double now);
+  void updateVertexMotion(int v);
+  void refitNode(int index, const std::vector<Vec3>& now, bool cone);
   /// The leaf's triangle and owned-edge motion boxes at the latest refit (computed on first use).
   void leafBoxes(int leaf);
+  void computeLeafBoxes(int leaf);
   void selfPairs(int node);
   void nodePairs(int a, int b);
   void leafPairs(int a, int b);
@@ -170,15 +178,15 @@ class SelfCollision {
   /// The largest displacement of vertex p relative to vertex q on their predicted paths between the current
   /// step's start and the horizon: |dv (t - from) + da (t^2 - from^2) / 2| bounded for every t up to `to`.
   double relativeReach(int p, int q) const {
-    const double from = step_start_ - origin_time_, to = horizon_end_ - origin_time_;
+    const double from = test_time_ - origin_time_, to = horizon_end_ - origin_time_;
     const Vec3 dv = velocity_[p] - velocity_[q], da = acceleration_[p] - acceleration_[q];
     return (dv + da * from).norm() * (to - from) + 0.5 * da.norm() * (to - from) * (to - from);
   }
-  /// How long after the query time (step_start_) the predicted relative displacement of vertices p and q can
+  /// How long after the test time (test_time_) the predicted relative displacement of vertices p and q can
   /// first reach `gap` (m, > 0): the smallest tau with |dv + da from| tau + |da| tau^2 / 2 = gap, the bound
   /// relativeReach() takes at the horizon's end; infinity when they do not move against each other.
   double reachTime(int p, int q, double gap) const {
-    const double from = step_start_ - origin_time_;
+    const double from = test_time_ - origin_time_;
     const Vec3 da = acceleration_[p] - acceleration_[q];
     const double linear = (velocity_[p] - velocity_[q] + da * from).norm(), quadratic = 0.5 * da.norm();
     if (quadratic > 0.0) return 2.0 * gap / (linear + std::sqrt(linear * linear + 4.0 * quadratic * gap));
@@ -195,7 +203,11 @@ class SelfCollision {
     for (int i = 0; i < first_count; ++i)
       for (int j = 0; j < second_count; ++j)
         earliest = std::min(earliest, reachTime(first[i], second[j], gap));
-    return step_start_ + earliest;
+    return test_time_ + earliest;
+  }
+  /// Where vertex v is on its path at the test time.
+  Vec3 testPosition(int v) const {
+    return test_time_ == query_time_ ? query_positions_[v] : predicted(v, test_time_);
   }
   /// Where vertex v's predicted path is at `time` (s since construction).
   Vec3 predicted(int v, double time) const {
@@ -220,8 +232,14 @@ class SelfCollision {
     return a && b;
   }
 
-  /// The slack, as a fraction of the thickness.
-  static constexpr double kSlackFloor = 0.25;
+  /// How far a vertex may stray from its predicted path before it is predicted again (a local re-find), as a
+  /// fraction of the thickness. A slack is paid for three times: in every pair's reach (two slacks), in the
+  /// boxes, and in the normal cones, which it widens by asin(2 slacks / the triangle's altitude): with a
+  /// quarter (before) that was 24 of the 40 degrees at the default thickness, so the leaves of a curved cloth
+  /// failed the flat test and their pairs one grid spacing apart became candidates; with a tenth it is 9.
+  /// The 40 x 40 cloth swinging from a corner then kept 3,000 instead of 25,000 candidates per step and ran
+  /// 1.4x faster, at the price of more re-finds, which refitLeft() keeps cheap (docs/results.md).
+  static constexpr double kSlackFloor = 0.1;
   /// Steps a build predicts ahead at most: one, so that the step's acceleration predicts well; a build costs
   /// about a refit (the flat parts are culled), and a longer horizon made more vertices leave their paths.
   static constexpr double kHorizonSteps = 1.0;
@@ -302,6 +320,9 @@ class SelfCollision {
   std::vector<Node> nodes_;
   std::vector<int> ordered_triangles_, owned_vertices_, owned_edges_;
   std::vector<int> adjacent_leaf_offsets_, adjacent_leaves_;  // CSR over nodes: leaves sharing a vertex
+  std::vector<int> vertex_leaf_offsets_, vertex_leaves_;      // CSR over vertices: the leaves holding each
+  std::vector<int> parents_;                                  // per node; -1 for the root
+  std::vector<int> dirty_nodes_;           // marked dirty by the latest local refit (refitLeft())
   std::vector<char> torn_;                 // per triangle: stretched past kTornStretch at the last refit
   std::vector<char> edge_torn_;            // per edge: the same
   // What a refit reads, in hierarchy order (k of ordered_triangles_, i of owned_edges_) rather than through the
@@ -342,6 +363,15 @@ class SelfCollision {
   std::vector<Vec3> query_positions_;           // per vertex: on its path at that time
   std::vector<Vec3> end_positions_;             // per vertex: at the horizon's end
   double origin_time_ = 0.0, horizon_end_ = 0.0, step_start_ = 0.0, last_step_ = 0.0, last_dt_ = 0.0;
+  // The time the motion boxes and query_positions_ are at: the latest full build's start (a local re-find
+  // keeps it).
+  double query_time_ = 0.0;
+  // The time a pair's exact test takes its distance at and its reach from: query_time_ in a full build, the
+  // re-find's start in a local one (so that the boxes, kept at the query time, only choose the pairs to test,
+  // and a candidate's reach is not widened by the time since the build).
+  double test_time_ = 0.0;
+  long full_leaf_pairs_ = 0;                    // leaf pairs the latest full build visited
+  std::vector<Vec3> cone_positions_;            // per vertex of a dirty leaf: at a local re-find's start
   std::vector<double> slack_;                   // per vertex, m: how far it may stray from its path
   std::vector<Vec3> last_velocity_;             // at the previous beginStep()
   std::vector<Vec3> step_acceleration_;         // over the previous step
