@@ -2,10 +2,11 @@
 """The node's real-time factor on an N x N curtain, with rviz-like marker and state subscribers.
 
     scripts/node_rate.py [--n 100] [--rate 60] [--publish-rate 30] [--threads 1] [--seconds 30] [--warmup 10]
-                         [--no-markers] [--self-collision on|off]
+                         [--no-markers] [--self-collision on|off] [--hang corners|corner]
 
 Starts its own roscore on a free port, loads config/default.yaml into the node's namespace with the curtain
-resized to N x N (pinned at its two top corners), runs sbd_cloth_node, subscribes to ~state and (unless
+resized to N x N (pinned at its two top corners, or with --hang corner at its first one only: a cloth picked up
+by a corner, which swings and curls against itself), runs sbd_cloth_node, subscribes to ~state and (unless
 --no-markers) ~markers as raw bytes (every message is serialised and sent as to rviz; only the two numbers it
 reports are read), and after the warm-up prints the medians of the node's own `real_time_factor` and
 `achieved_rate`, the marker rate received, the size of one serialised marker message, and the CPU time the node's
@@ -68,6 +69,8 @@ def main():
     parser.add_argument('--no-markers', action='store_true')
     parser.add_argument('--self-collision', choices=['on', 'off'], default=None,
                         help='override self_collision/enabled (default: the config\'s)')
+    parser.add_argument('--hang', choices=['corners', 'corner'], default='corners',
+                        help='pin both top corners (default) or the first one only')
     args = parser.parse_args()
     if args.n < 2 or args.threads < 0 or args.seconds <= 0 or args.warmup < 0:
         parser.error('--n >= 2, --threads >= 0, --seconds > 0 and --warmup >= 0')
@@ -77,7 +80,7 @@ def main():
     config['rate'] = args.rate
     config['publish_rate'] = args.publish_rate
     config['mesh']['resolution'] = [args.n, args.n]
-    config['pins'] = [0, args.n - 1]
+    config['pins'] = [0, args.n - 1] if args.hang == 'corners' else [0]
     config['solver']['threads'] = args.threads
     if args.self_collision is not None:
         config['self_collision']['enabled'] = args.self_collision == 'on'
