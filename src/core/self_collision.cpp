@@ -1037,9 +1037,9 @@ void SelfCollision::updateVertexMotion(int v) {
   vertex_motion_[v] = MotionBox::of(start - margin, start + margin, linear, quadratic);
 }
 
-// One node from its children (inner) or its vertices' boxes (leaf); the cone from `now` (positions at the
-// build's start) and end_positions_. A full refit (dirty_nodes_ empty) recomputes every cone; a local one
-// only those of the dirty nodes, which are the only nodes it visits.
+// One node from its children (inner) or its vertices' boxes (leaf), and with `cone` its normal cone from
+// `now` (positions at the build's start) and end_positions_: a local re-find keeps the cones of the nodes
+// that hold no vertex that left its path.
 void SelfCollision::refitNode(int index, const std::vector<Vec3>& now, bool cone) {
   Node& node = nodes_[index];
   if (node.left >= 0) {

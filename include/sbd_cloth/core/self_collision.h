@@ -363,8 +363,8 @@ class SelfCollision {
   std::vector<Vec3> query_positions_;           // per vertex: on its path at that time
   std::vector<Vec3> end_positions_;             // per vertex: at the horizon's end
   double origin_time_ = 0.0, horizon_end_ = 0.0, step_start_ = 0.0, last_step_ = 0.0, last_dt_ = 0.0;
-  // The time the motion boxes and query_positions_ are at: the latest full build's start (a local re-find
-  // keeps it).
+  // The time the motion boxes and query_positions_ are at: the latest full build's start, or the latest local
+  // re-find's where it moved them (refitLeft()).
   double query_time_ = 0.0;
   // The time a pair's exact test takes its distance at and its reach from: query_time_ in a full build, the
   // re-find's start in a local one (so that the boxes, kept at the query time, only choose the pairs to test,
