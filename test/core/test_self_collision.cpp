@@ -297,6 +297,52 @@ TEST(SelfCollisionBroadPhase, HorizonShrinksToTheSubstepsTheVelocitySpreadAllows
   EXPECT_EQ(broadPhaseBuildsInOneStep(3.0), 3);  // 2 would do, but a horizon is at least 4 of the 10
 }
 
+// A local re-find in a cloth that is flat almost everywhere keeps the full build's query time and refits only
+// the vertices that left their paths (SelfCollision::refitLeft()): their new boxes must still find their
+// pairs. A small sheet (one quad) rests 5 thicknesses above a held flat sheet, so the step's build finds no
+// pair between them; at substep 3 it is moved to a quarter thickness above the lower sheet, faster than its
+// path can follow (57 m/s), and at substep 4 it stays there. Its vertices left their paths both times; the
+// second re-find must find them against the sheet below and push them to the thickness. Without their boxes
+// updated (or their pairs paired in the leaf pairs) they would stay a quarter thickness above it.
+TEST(SelfCollisionBroadPhase, VerticesThatLeaveTheirPathsOverAFlatSheetAreFoundAgainstIt) {
+  GridSpec lower_grid;
+  lower_grid.nx = lower_grid.ny = 10;
+  GridSpec upper_grid;
+  upper_grid.nx = upper_grid.ny = 2;
+  upper_grid.width = upper_grid.height = 0.05;
+  const double thickness = 0.02, dt = 1.0 / 60.0, h = dt / 10.0;
+  upper_grid.origin = Vec3(0.475, 0.475, 5.0 * thickness);
+  ClothMesh mesh = makeGridMesh(lower_grid);
+  const ClothMesh upper = makeGridMesh(upper_grid);
+  const auto offset = static_cast<VertexIndex>(mesh.positions.size());
+  mesh.positions.insert(mesh.positions.end(), upper.positions.begin(), upper.positions.end());
+  for (const Triangle& tri : upper.triangles)
+    mesh.triangles.push_back({tri[0] + offset, tri[1] + offset, tri[2] + offset});
+  mesh.material_coords.insert(mesh.material_coords.end(), upper.material_coords.begin(),
+                              upper.material_coords.end());
+  const MeshTopology topology(mesh);
+  const std::size_t n = mesh.positions.size();
+  SelfCollision detector(mesh.triangles, topology, mesh.positions, thickness);
+  std::vector<double> inverse_masses(n, 0.0);
+  for (std::size_t v = offset; v < n; ++v) inverse_masses[v] = 1.0;
+  const std::vector<Vec3> velocities(n, Vec3::Zero());
+  std::vector<Vec3> x = mesh.positions;
+  detector.beginStep(x, velocities, inverse_masses, Vec3::Zero(), dt, thickness, 10);
+  ASSERT_EQ(detector.vertexTriangleCandidates() + detector.edgeEdgeCandidates(), 0u);
+  for (int substep = 0; substep < 10; ++substep) {
+    const std::vector<Vec3> previous = x;
+    if (substep == 3) {
+      for (std::size_t v = offset; v < n; ++v) x[v].z() = 0.25 * thickness;
+    }
+    detector.solve(&x, previous, inverse_masses, 0.0, h, substep, 10);
+  }
+  EXPECT_GT(detector.vertexTriangleCandidates(), 0u);
+  for (std::size_t v = offset; v < n; ++v) {
+    EXPECT_NEAR(x[v].z(), thickness, 1e-12) << "vertex " << v;
+    EXPECT_EQ(x[v].head<2>(), mesh.positions[v].head<2>()) << "vertex " << v;  // no friction, pushed along z
+  }
+}
+
 // The wad's states, on positions set by the test (so the steps are exact on every compiler): a 16 x 16 sheet
 // whose vertices all lie in a 1 cm ball runs out of the work bound at every step, so from its 16th step
 // (after 15 steps over the bound) it is a wad with a thirty-second of the bound, and a probe with an eighth 3
