@@ -175,8 +175,9 @@ class SelfCollision {
     }
     return !exhausted_;
   }
-  /// The largest displacement of vertex p relative to vertex q on their predicted paths between the current
-  /// step's start and the horizon: |dv (t - from) + da (t^2 - from^2) / 2| bounded for every t up to `to`.
+  /// The largest displacement of vertex p relative to vertex q on their predicted paths between the test time
+  /// (test_time_) and the horizon's end: |dv (t - from) + da (t^2 - from^2) / 2| bounded for every t up to
+  /// `to`.
   double relativeReach(int p, int q) const {
     const double from = test_time_ - origin_time_, to = horizon_end_ - origin_time_;
     const Vec3 dv = velocity_[p] - velocity_[q], da = acceleration_[p] - acceleration_[q];
