@@ -426,6 +426,8 @@ SelfCollision::SelfCollision(const std::vector<Triangle>& triangles, const MeshT
   left_.reserve(rest_positions_.size());
   is_left_.assign(rest_positions_.size(), 0);
   scratch_velocity_.resize(rest_positions_.size());
+  cone_positions_.resize(rest_positions_.size());
+  dirty_nodes_.reserve(nodes_.size());
   vertex_triangle_.reserve(kCandidatesPerVertex * rest_positions_.size() + 1);
   edge_edge_.reserve(kCandidatesPerVertex * rest_positions_.size() + 1);
 }
@@ -904,7 +906,7 @@ void SelfCollision::findCandidates(const std::vector<Vec3>& positions, const std
   } else {
     query_time_ = start_time;
     full_leaf_pairs_ = 0;
-    refit();
+    refit(true);
   }
   selfPairs(0);
   if (local_) {
@@ -953,7 +955,7 @@ void mergeCones(const Vec3& axis_a, double angle_a, const Vec3& axis_b, double a
 // Bottom-up: a leaf's box holds its triangles' vertex boxes, and its cone the normals of its triangles both
 // now and at the horizon's end (the path between is close to straight over two steps), each widened by the
 // tilt the slack allows.
-void SelfCollision::refit() {
+void SelfCollision::refit(bool every_cone) {
   // Every vertex's motion box at the query time (query_time_): one pass over the vertices.
   vertex_motion_.resize(rest_positions_.size());
   query_positions_.resize(rest_positions_.size());
@@ -969,10 +971,12 @@ void SelfCollision::refit() {
   edge_motion_.clear();
   ++refits_;
   for (std::size_t v = 0; v < rest_positions_.size(); ++v) updateVertexMotion(static_cast<int>(v));
-  for (int index : dirty_nodes_) nodes_[index].dirty = false;
-  dirty_nodes_.clear();
+  if (every_cone) {
+    for (int index : dirty_nodes_) nodes_[index].dirty = false;
+    dirty_nodes_.clear();
+  }
   for (int index = static_cast<int>(nodes_.size()) - 1; index >= 0; --index)
-    refitNode(index, query_positions_, true);
+    refitNode(index, query_positions_, every_cone || nodes_[index].dirty);
 }
 
 // A local re-find refits what its vertices' new paths change. In a cloth that is flat or gently curved almost
@@ -1001,18 +1005,12 @@ void SelfCollision::refitLeft(const std::vector<int>& vertices, double now) {
   }
   if (static_cast<std::size_t>(full_leaf_pairs_) * 2 > nodes_.size()) {
     query_time_ = now;
-    triangle_motion_.clear();
-    edge_motion_.clear();
-    ++refits_;
-    for (std::size_t v = 0; v < rest_positions_.size(); ++v) updateVertexMotion(static_cast<int>(v));
-    for (int index = static_cast<int>(nodes_.size()) - 1; index >= 0; --index)
-      refitNode(index, query_positions_, nodes_[index].dirty);
+    refit(false);
     return;
   }
   for (int v : vertices) updateVertexMotion(v);
   // Children come after their parents in preorder, so descending indices refit bottom-up.
   std::sort(dirty_nodes_.begin(), dirty_nodes_.end(), std::greater<int>());
-  cone_positions_.resize(rest_positions_.size());
   for (int index : dirty_nodes_) {
     if (nodes_[index].left >= 0) continue;
     for (int k = leaf_vertex_offsets_[index]; k < leaf_vertex_offsets_[index + 1]; ++k) {

@@ -145,8 +145,9 @@ class SelfCollision {
   /// and the step's accelerations to the horizon's end, refits the hierarchy and finds their candidates.
   void findCandidates(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities,
                       double start_time, const std::vector<int>& vertices);
-  /// Every vertex's motion box at query_time_ and every node, bottom-up.
-  void refit();
+  /// Every vertex's motion box at query_time_ and every node, bottom-up; the cones of every node, or with
+  /// `every_cone` false only of the nodes marked dirty (a local re-find that moved the query time).
+  void refit(bool every_cone);
   /// After `vertices` got new paths at `now` (s): the nodes that hold them are marked dirty and refitted,
   /// with their cones from the positions at `now`; either every vertex's motion box is moved to `now` or only
   /// theirs are updated at the kept query time (see self_collision.cpp).
