@@ -66,8 +66,10 @@ double area(const ClothMesh& mesh) {
 }
 
 // The discrete energy of a cylinder converges to the plate's G/2 kappa^2 A in every direction, on both grid
-// triangulations and on a jittered grid. Only the boundary triangles differ (a cylinder bends across the
-// free edges, which the model keeps moment-free), so the error is their area fraction, about 1/n.
+// triangulations and on a jittered grid. The error is the cylinder's turn per cell phi = l / R (about
+// 1 + 2 phi^2 along the grid to 1 + 3.5 phi^2 along the diagonal, docs/algorithm.md "Bending rigidity"):
+// 7-12 % at 11 x 11 (0.2 rad per cell), 0.5-0.9 % at 41 x 41 (0.05 rad); the boundary triangles (a cylinder
+// bends across the free edges, which the model keeps moment-free) add about 0.1 %.
 double cylinderEnergyRatio(const ClothMesh& mesh, double angle) {
   const double rigidity = 2e-5, radius = 0.5;
   const BendingRigidity elements(mesh, MeshTopology(mesh));

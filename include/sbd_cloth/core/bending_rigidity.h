@@ -1,7 +1,7 @@
-// Physical bending rigidity of the cloth: a plate bending energy G/2 * integral of |II|^2 (the Kirchhoff plate
-// with Poisson's ratio 0, II the second fundamental form) that the mesh reproduces at every resolution, so the
-// same rigidity G (N m, the flexural rigidity per unit width that the cantilever test measures, G = W c^3)
-// gives the same bending on every mesh.
+// Physical bending rigidity of the cloth: a plate bending energy G/2 * integral of |II|^2 (the Kirchhoff
+// plate with Poisson's ratio 0, II the second fundamental form) that the mesh reproduces at every resolution,
+// so the same rigidity G (N m, the flexural rigidity per unit width that the cantilever test measures, G = W
+// c^3) gives the same bending on every mesh.
 //
 // Discretisation (docs/algorithm.md "Bending rigidity" has the derivation and the measurements): for each
 // interior edge e, Bergou, Wardetzky, Harmon, Zorin, Grinspun 2006 ("A Quadratic Bending Model for
@@ -9,18 +9,21 @@
 // the edge's four vertices. For a surface near its flat rest state, v_e = 1/2 <II, P_e> n, P_e = sum_i K_i
 // p_i p_i^T from the rest positions p_i in the triangle's plane, exactly for a quadratic surface on any
 // triangulation. Each triangle fits II by least squares to the relations of its own hinged edges and those
-// of the triangles across them (up to 9; exact for a quadratic patch), and adds the fit's residual (zero for a
-// quadratic patch) to its energy: E_t = G/2 A (|II_11|^2 + |II_22|^2 + 2 |II_12|^2 + |r|^2 / A^2). Without the
-// residual, the hinge patterns a triangle's fit does not see make the plate soft (a clamped strip drooped 1.5
-// to 1.8 times the elastica's, the more the narrower); with it, the strip converges on the elastica with an
-// error that halves with the cell size. Every term is a fixed linear combination of a few positions, i.e. a
-// linear XPBD vector constraint. (Imposing t^T II t = 0 on a free edge, the moment-free condition, instead of
-// fitting boundary triangles to their neighbours' hinges, left the boundary row's curl unseen.)
-// Measured (test_bending_rigidity): the energy of a cylinder is the plate's G/2 kappa^2 A in every direction
-// on both grid triangulations and on grids jittered by +-30 % of the spacing (except the boundary triangles,
-// where a cylinder breaks the free-edge condition). Bergou's own per-edge energy depends on the bending
-// direction (3x more along a grid diagonal), and a vertex Laplacian energy (mean curvature only, Poisson's
-// ratio 1) lets free edges curl at no cost: a 4-cell cantilever strip then droops twice the elastica's.
+// of the triangles across them (up to 9; exact for a quadratic patch), and adds the fit's residual (zero for
+// a quadratic patch) to its energy: E_t = G/2 A (|II_11|^2 + |II_22|^2 + 2 |II_12|^2 + |r|^2 / A^2). Without
+// the residual, the hinge patterns a triangle's fit does not see make the plate soft (a clamped strip
+// drooped 1.5 to 1.8 times the elastica's, the more the narrower); with it, the strip converges on the
+// elastica with an error that halves with the cell size. Every term is a fixed linear combination of a few
+// positions, i.e. a linear XPBD vector constraint. (Imposing t^T II t = 0 on a free edge, the moment-free
+// condition, instead of fitting boundary triangles to their neighbours' hinges, left the boundary row's curl
+// unseen.) Measured (test_bending_rigidity): the energy of a cylinder is the plate's G/2 kappa^2 A in every
+// direction on both grid triangulations and on grids jittered by +-30 % of the spacing, up to the cylinder's
+// turn per cell phi: the elements compare hinge vectors that point along normals turned against each other
+// across their patch, and store about 1 + 2 phi^2 (bent along the grid) to 1 + 3.5 phi^2 (along the diagonal)
+// times the plate's energy, so folds a few cells across are too stiff (docs/results.md "Large turns per
+// cell"). Bergou's own per-edge energy depends on the bending direction (3x more along a grid diagonal), and
+// a vertex Laplacian energy (mean curvature only, Poisson's ratio 1) lets free edges curl at no cost: a
+// 4-cell cantilever strip then droops twice the elastica's.
 #pragma once
 
 #include <sbd_cloth/core/constraint_stage.h>
