@@ -494,20 +494,24 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
     // never the x another row writes, so the order of the two makes no difference to the bits.
     const std::size_t rows = matrix_offsets_.size() - 1;
     const double* x4 = nullptr;
+    double* lanes = nullptr;
 #if SBD_CLOTH_SIMD
-    // x_start as four doubles a vertex from a 32-byte boundary (serial: with the moves below, 2 % of the
-    // 100 x 100 step, against the product's 15 %).
+    // x_start as four doubles a vertex from a 32-byte boundary, copied in the same parallel region as the
+    // products, as its first phase: serial, the copy and the moves were 2 % of the 100 x 100 step, against
+    // the product's 15 %, and on two threads the second waited for it.
     start_lanes_.resize(4 * rows + 4);
-    double* lanes = start_lanes_.data();
+    lanes = start_lanes_.data();
     lanes += (32 - reinterpret_cast<std::uintptr_t>(lanes) % 32) % 32 / sizeof(double);
-    for (std::size_t v = 0; v < rows; ++v) {
-      lanes[4 * v] = x_start[v].x();
-      lanes[4 * v + 1] = x_start[v].y();
-      lanes[4 * v + 2] = x_start[v].z();
-      lanes[4 * v + 3] = 0.0;
-    }
     x4 = lanes;
 #endif
+    auto copyLanes = [lanes, x_start](std::size_t first, std::size_t last) {
+      for (std::size_t v = first; v < last; ++v) {
+        lanes[4 * v] = x_start[v].x();
+        lanes[4 * v + 1] = x_start[v].y();
+        lanes[4 * v + 2] = x_start[v].z();
+        lanes[4 * v + 3] = 0.0;
+      }
+    };
     const std::uint32_t* offsets = matrix_offsets_.data();
     const double* values = matrix_values_.data();
     const VertexIndex* columns = matrix_columns_.data();
@@ -524,12 +528,25 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
       }
     };
     // Rows are independent (each reads x_start and row_sums_, writes its own x[v] or held_impulse[v]), so the
-    // chunks may run on any threads in any order: the same bits for every thread count. 13 % of a one-thread
-    // 100 x 100 step ran here serially before (perf, docs/results.md "Speed").
-    if (parallel) {
+    // parts may run on any threads in any order: the same bits for every thread count. 13 % of a one-thread
+    // 100 x 100 step ran here serially before (perf, docs/results.md "Speed"). The copy is a phase of its own
+    // (every row reads its neighbours' lanes): two "colours" of one sweep, [0, rows) the copy and [rows,
+    // 2 rows) the rows, so that the threads meet once in between instead of forking twice.
+    if (lanes && parallel) {
+      const std::size_t phases[3] = {0, rows, 2 * rows};
+      parallel->forColours(phases, 2, kRowsPerChunk,
+                           [&](std::size_t phase, std::size_t begin, std::size_t end) {
+                             if (phase == 0) {
+                               copyLanes(begin, end);
+                             } else {
+                               rowRange(begin - rows, end - rows);
+                             }
+                           });
+    } else if (parallel) {
       parallel->forEqualParts(rows, kRowsPerChunk,
                               [&](std::size_t, std::size_t begin, std::size_t end) { rowRange(begin, end); });
     } else {
+      if (lanes) copyLanes(0, rows);
       rowRange(0, rows);
     }
     return;

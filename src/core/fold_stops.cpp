@@ -2,12 +2,14 @@
 #include <sbd_cloth/core/fold_stops.h>
 
 #include <algorithm>
+#include <cstring>
 #include <utility>
 
 namespace sbd_cloth {
 namespace {
 
-/// The fewest triangles a thread gets in the normals' sweep (forEqualParts(): each writes its own normal).
+/// The fewest triangles a thread gets in the normals' sweep and in the first tests (each writes its own
+/// normal or hit).
 constexpr std::size_t kTrianglesPerChunk = 4096;
 
 }  // namespace
@@ -155,24 +157,46 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope,
     normal[3 * t + 1] = u2 * v0 - u0 * v2;
     normal[3 * t + 2] = u0 * v1 - u1 * v0;
   };
-  if (everywhere && parallel) {
-    parallel->forEqualParts(count, kTrianglesPerChunk, [&](std::size_t, std::size_t begin, std::size_t end) {
-      for (std::size_t t = begin; t < end; ++t) computeNormal(t);
-    });
-  } else if (everywhere) {
-    for (std::size_t t = 0; t < count; ++t) computeNormal(t);
-  } else {
-    for (const int t : beside_normals_) computeNormal(static_cast<std::size_t>(t));
-  }
   opened_.clear();
-  // (Every entry of beside_watched_ is watched, so the first test needs no watched() check.)
-  for (const auto& [t, first_neighbour] : everywhere ? watched_ : beside_watched_) {
-    if (normals_[t].dot(normals_[first_neighbour]) < 0.0 && foldedOverAll(t)) open(t, x, w, held_impulse);
+  if (everywhere && parallel) {
+    // Two phases of one parallel region: the normals, then the first test of every watched triangle, which
+    // reads only the normals (open() moves positions, never normals_), so its hits are those of the serial
+    // scan; they are then opened in the scan's order. The scan ran on one thread after the normals: 1.7 % of
+    // the 100 x 100 step's samples, which the second thread spent waiting.
+    const std::size_t phases[3] = {0, count, count + watched_.size()};
+    first_test_hits_.resize(watched_.size());
+    char* hits = first_test_hits_.data();
+    parallel->forColours(phases, 2, kTrianglesPerChunk,
+                         [&](std::size_t phase, std::size_t begin, std::size_t end) {
+                           if (phase == 0) {
+                             for (std::size_t t = begin; t < end; ++t) computeNormal(t);
+                             return;
+                           }
+                           for (std::size_t i = begin - count; i < end - count; ++i) {
+                             const auto& [t, first_neighbour] = watched_[i];
+                             hits[i] = normals_[t].dot(normals_[first_neighbour]) < 0.0 && foldedOverAll(t);
+                           }
+                         });
+    for (const char* hit = hits;
+         (hit = static_cast<const char*>(std::memchr(hit, 1, hits + watched_.size() - hit))); ++hit) {
+      open(watched_[hit - hits][0], x, w, held_impulse);
+    }
+  } else {
+    if (everywhere) {
+      for (std::size_t t = 0; t < count; ++t) computeNormal(t);
+    } else {
+      for (const int t : beside_normals_) computeNormal(static_cast<std::size_t>(t));
+    }
+    // (Every entry of beside_watched_ is watched, so the first test needs no watched() check.)
+    for (const auto& [t, first_neighbour] : everywhere ? watched_ : beside_watched_) {
+      if (normals_[t].dot(normals_[first_neighbour]) < 0.0 && foldedOverAll(t)) open(t, x, w, held_impulse);
+    }
   }
-  // Opening one triangle moves vertices of its neighbours, and one linearised projection may leave a sharp fold
-  // still past 90 degrees: look again at the opened triangles and their neighbours (each once, with fresh
-  // normals) until none is folded over all of its neighbours, at most kMaxPasses passes in all.
-  std::fill(last_pass_.begin(), last_pass_.end(), -1);
+  // Opening one triangle moves vertices of its neighbours, and one linearised projection may leave a sharp
+  // fold still past 90 degrees: look again at the opened triangles and their neighbours (each once, with
+  // fresh normals) until none is folded over all of its neighbours, at most kMaxPasses passes in all. (Only
+  // the passes read last_pass_: a substep that opened nothing skips its 4 bytes per triangle.)
+  if (!opened_.empty()) std::fill(last_pass_.begin(), last_pass_.end(), -1);
   for (int pass = 1; pass < kMaxPasses && !opened_.empty(); ++pass) {
     active_.clear();
     for (const int t : opened_) {

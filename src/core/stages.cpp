@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <cstdlib>
@@ -375,10 +376,8 @@ void StretchLimitStage::solve(SolverState& state, const SubstepContext& context)
   const double limit = context.options->stretch_limit;
   if (limit == 0.0) return;  // off
   limit_ = limit;
-  const Vec3* x = state.positions.data();
-  const auto beyond = [this, x](const LimitedEdge& edge) { return beyondLimit(edge, x); };
-  if (std::none_of(edges_.begin(), edges_.end(), beyond)) return;  // at rest: every substep
   if (!order_valid_) orderFromHeldVertices(state.inverse_masses);
+  if (!findEdgesBeyond(state, *context.parallel)) return;  // at rest: every substep
   undo_.clear();
   if (sweepFromHolds(state)) {
     projectMassWeighted(free_edges_, state);
@@ -389,6 +388,39 @@ void StretchLimitStage::solve(SolverState& state, const SubstepContext& context)
   }
 }
 
+// The edges' test against the limit, on the solver's threads: the anchors of each reached vertex into
+// anchor_beyond_ (per index of order_), the free edges into one flag. Both only read the positions, so the
+// result is the same for every thread count. On one thread after the solve's other stages, this test of every
+// edge (and the sweep's test of every vertex's anchors, which it now replaces) was 3-4 % of the 100 x 100
+// corner step, which the second thread spent waiting.
+bool StretchLimitStage::findEdgesBeyond(const SolverState& state, const ParallelChunks& parallel) {
+  constexpr std::size_t kVerticesPerPart = 2048;
+  const Vec3* x = state.positions.data();
+  anchor_beyond_.resize(order_.size());
+  char* anchor_beyond = anchor_beyond_.data();
+  std::atomic<bool> any{false};
+  const std::size_t phases[3] = {0, order_.size(), order_.size() + free_edges_.size()};
+  // Two "colours" of one sweep, the reached vertices and the free edges, each part writing its own flags.
+  parallel.forColours(phases, 2, kVerticesPerPart,
+                      [&](std::size_t phase, std::size_t begin, std::size_t end) {
+                        bool found = false;
+                        if (phase == 0) {
+                          for (std::size_t i = begin; i < end; ++i) {
+                            bool beyond = false;
+                            for (std::size_t k = anchor_begin_[i]; k < anchor_begin_[i + 1]; ++k)
+                              beyond |= beyondLimit(anchors_[k], x);
+                            anchor_beyond[i] = beyond;
+                            found |= beyond;
+                          }
+                        } else {
+                          for (std::size_t k = begin - order_.size(); k < end - order_.size() && !found; ++k)
+                            found = beyondLimit(free_edges_[k], x);
+                        }
+                        if (found) any.store(true, std::memory_order_relaxed);
+                      });
+  return any.load(std::memory_order_relaxed);
+}
+
 bool StretchLimitStage::sweepFromHolds(SolverState& state) {
   constexpr int kAnchorCycles = 4;
   // A vertex left this much beyond an anchor after its cycles is pulled apart by two holds.
@@ -396,11 +428,22 @@ bool StretchLimitStage::sweepFromHolds(SolverState& state) {
   Vec3* x = state.positions.data();
   const double* w = state.inverse_masses.data();
   const XpbdSubstep hard{0.0, 0.0};  // compliance 0 and no damping: alpha~ and gamma vanish
+  // A vertex moves only at its own turn, so its edges to its anchors change only if it or an anchor has
+  // moved: a vertex none of whose anchors moved in this sweep and none of whose edges to them was beyond the
+  // limit before it (findEdgesBeyond()) would test them all and move nothing, and is passed over.
+  if (moved_in_sweep_.size() != state.vertexCount() || ++sweep_ == 0) {
+    moved_in_sweep_.assign(state.vertexCount(), 0);
+    sweep_ = 1;
+  }
   for (std::size_t i = 0; i < order_.size(); ++i) {
     const VertexIndex v = order_[i];
     if (w[v] == 0.0) continue;
     const LimitedEdge* begin = anchors_.data() + anchor_begin_[i];
     const LimitedEdge* end = anchors_.data() + anchor_begin_[i + 1];
+    if (!anchor_beyond_[i] && std::none_of(begin, end, [this](const LimitedEdge& edge) {
+          return moved_in_sweep_[edge.a] == sweep_;
+        }))
+      continue;
     bool moved = false;
     for (int cycle = 0; cycle < kAnchorCycles; ++cycle) {
       moved = false;
@@ -411,6 +454,7 @@ bool StretchLimitStage::sweepFromHolds(SolverState& state) {
         const double max_length = maxLength(*edge);
         if (!(length_squared > max_length * max_length)) continue;
         moved = true;
+        moved_in_sweep_[v] = sweep_;
         undo_.emplace_back(&x[v], x[v]);
         Vec3& impulse = state.held_impulse[w[anchor] == 0.0 ? anchor : root_[v]];
         undo_.emplace_back(&impulse, impulse);

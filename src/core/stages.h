@@ -157,6 +157,8 @@ class StretchLimitStage : public ConstraintStage {
   /// is pulled apart by anchors it cannot all reach (two holds farther apart than the limit lets the cloth
   /// between them be).
   bool sweepFromHolds(SolverState& state);
+  /// Whether any edge is beyond the limit at the current positions; fills anchor_beyond_ for the sweep.
+  bool findEdgesBeyond(const SolverState& state, const ParallelChunks& parallel);
   /// One Gauss-Seidel pass over `edges`, the correction split by inverse mass.
   void projectMassWeighted(const std::vector<LimitedEdge>& edges, SolverState& state);
 
@@ -171,6 +173,11 @@ class StretchLimitStage : public ConstraintStage {
   /// Per vertex: the held vertex that its breadth-first level counts from (the nearest hold, by edges).
   std::vector<VertexIndex> root_;
   bool order_valid_ = false;
+  /// Per index of order_: one of the vertex's edges to its anchors was beyond the limit before the sweep.
+  std::vector<char> anchor_beyond_;
+  /// Per vertex: the number of the latest sweep (sweep_) that moved it.
+  std::vector<std::uint32_t> moved_in_sweep_;
+  std::uint32_t sweep_ = 0;
   double limit_ = 0.0;  // options.stretch_limit as of the last solve()
   /// What the sweep overwrote (a position or a held impulse, and its value before), in order, so that a sweep
   /// that ends in a conflict can be undone without copying the whole state first.
