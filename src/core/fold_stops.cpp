@@ -2,6 +2,7 @@
 #include <sbd_cloth/core/fold_stops.h>
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 #include <utility>
 
@@ -158,14 +159,19 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope,
     normal[3 * t + 2] = u0 * v1 - u1 * v0;
   };
   opened_.clear();
-  if (everywhere && parallel) {
+  if (everywhere && parallel && parallel->threads() > 1) {
     // Two phases of one parallel region: the normals, then the first test of every watched triangle, which
     // reads only the normals (open() moves positions, never normals_), so its hits are those of the serial
     // scan; they are then opened in the scan's order. The scan ran on one thread after the normals: 1.7 % of
-    // the 100 x 100 step's samples, which the second thread spent waiting.
+    // the 100 x 100 step's samples, which the second thread spent waiting. (On one thread the plain loops
+    // below are about 1 % of the step faster: the same bits.)
     const std::size_t phases[3] = {0, count, count + watched_.size()};
-    first_test_hits_.resize(watched_.size());
-    char* hits = first_test_hits_.data();
+    // Set only for a hit, which is rare, and cleared after it is opened: a char store in every iteration may
+    // alias anything and made the loop reload its arrays' addresses (the one-thread step 1 % slower).
+    first_test_hits_.resize(watched_.size(), 0);
+    char* const hits = first_test_hits_.data();
+    const std::array<int, 2>* const watched = watched_.data();
+    const Vec3* const normals = normals_.data();
     parallel->forColours(phases, 2, kTrianglesPerChunk,
                          [&](std::size_t phase, std::size_t begin, std::size_t end) {
                            if (phase == 0) {
@@ -173,13 +179,15 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope,
                              return;
                            }
                            for (std::size_t i = begin - count; i < end - count; ++i) {
-                             const auto& [t, first_neighbour] = watched_[i];
-                             hits[i] = normals_[t].dot(normals_[first_neighbour]) < 0.0 && foldedOverAll(t);
+                             const int t = watched[i][0];
+                             if (normals[t].dot(normals[watched[i][1]]) < 0.0 && foldedOverAll(t))
+                               hits[i] = 1;
                            }
                          });
-    for (const char* hit = hits;
-         (hit = static_cast<const char*>(std::memchr(hit, 1, hits + watched_.size() - hit))); ++hit) {
-      open(watched_[hit - hits][0], x, w, held_impulse);
+    const char* const hits_end = hits + watched_.size();
+    for (char* hit = hits; (hit = static_cast<char*>(std::memchr(hit, 1, hits_end - hit))); ++hit) {
+      *hit = 0;
+      open(watched[hit - hits][0], x, w, held_impulse);
     }
   } else {
     if (everywhere) {

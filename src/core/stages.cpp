@@ -376,10 +376,21 @@ void StretchLimitStage::solve(SolverState& state, const SubstepContext& context)
   const double limit = context.options->stretch_limit;
   if (limit == 0.0) return;  // off
   limit_ = limit;
-  if (!order_valid_) orderFromHeldVertices(state.inverse_masses);
-  if (!findEdgesBeyond(state, *context.parallel)) return;  // at rest: every substep
+  // With threads, every edge is tested on them first and the sweep visits only the vertices that can move; on
+  // one thread that first test cost more than it saves (the test below stops at the first edge beyond, and
+  // the sweep tests each vertex's anchors itself): 1 % of the 100 x 100 corner step. Both give the same bits.
+  const bool tested_on_threads = context.parallel->threads() > 1;
+  if (tested_on_threads) {
+    if (!order_valid_) orderFromHeldVertices(state.inverse_masses);
+    if (!findEdgesBeyond(state, *context.parallel)) return;  // at rest: every substep
+  } else {
+    const Vec3* x = state.positions.data();
+    const auto beyond = [this, x](const LimitedEdge& edge) { return beyondLimit(edge, x); };
+    if (std::none_of(edges_.begin(), edges_.end(), beyond)) return;  // at rest: every substep
+    if (!order_valid_) orderFromHeldVertices(state.inverse_masses);
+  }
   undo_.clear();
-  if (sweepFromHolds(state)) {
+  if (sweepFromHolds(state, tested_on_threads)) {
     projectMassWeighted(free_edges_, state);
   } else {
     // Back to the state before the sweep: each overwritten value, newest first.
@@ -396,32 +407,46 @@ void StretchLimitStage::solve(SolverState& state, const SubstepContext& context)
 bool StretchLimitStage::findEdgesBeyond(const SolverState& state, const ParallelChunks& parallel) {
   constexpr std::size_t kVerticesPerPart = 2048;
   const Vec3* x = state.positions.data();
-  anchor_beyond_.resize(order_.size());
-  char* anchor_beyond = anchor_beyond_.data();
+  const std::size_t reached = order_.size();
+  // Zeroed here and set only where an edge is beyond, which is rare: a char store in every iteration may
+  // alias anything, and made the loop reload its arrays' addresses after each (the one-thread step 2 %
+  // slower).
+  anchor_beyond_.assign(reached, 0);
+  char* const anchor_beyond = anchor_beyond_.data();
+  const std::size_t* const anchor_begin = anchor_begin_.data();
+  const LimitedEdge* const anchors = anchors_.data();
+  const LimitedEdge* const free_edges = free_edges_.data();
+  const double limit = limit_;
+  auto beyond = [x, limit](const LimitedEdge& edge) {  // beyondLimit() in the same operations, on locals
+    const double max_length = limit * edge.rest_length;
+    return (x[edge.a] - x[edge.b]).squaredNorm() > max_length * max_length;
+  };
   std::atomic<bool> any{false};
-  const std::size_t phases[3] = {0, order_.size(), order_.size() + free_edges_.size()};
+  const std::size_t phases[3] = {0, reached, reached + free_edges_.size()};
   // Two "colours" of one sweep, the reached vertices and the free edges, each part writing its own flags.
   parallel.forColours(phases, 2, kVerticesPerPart,
                       [&](std::size_t phase, std::size_t begin, std::size_t end) {
                         bool found = false;
                         if (phase == 0) {
                           for (std::size_t i = begin; i < end; ++i) {
-                            bool beyond = false;
-                            for (std::size_t k = anchor_begin_[i]; k < anchor_begin_[i + 1]; ++k)
-                              beyond |= beyondLimit(anchors_[k], x);
-                            anchor_beyond[i] = beyond;
-                            found |= beyond;
+                            bool vertex_beyond = false;
+                            for (std::size_t k = anchor_begin[i]; k < anchor_begin[i + 1]; ++k)
+                              vertex_beyond |= beyond(anchors[k]);
+                            if (vertex_beyond) {
+                              anchor_beyond[i] = 1;
+                              found = true;
+                            }
                           }
                         } else {
-                          for (std::size_t k = begin - order_.size(); k < end - order_.size() && !found; ++k)
-                            found = beyondLimit(free_edges_[k], x);
+                          for (std::size_t k = begin - reached; k < end - reached && !found; ++k)
+                            found = beyond(free_edges[k]);
                         }
                         if (found) any.store(true, std::memory_order_relaxed);
                       });
   return any.load(std::memory_order_relaxed);
 }
 
-bool StretchLimitStage::sweepFromHolds(SolverState& state) {
+bool StretchLimitStage::sweepFromHolds(SolverState& state, bool edges_tested) {
   constexpr int kAnchorCycles = 4;
   // A vertex left this much beyond an anchor after its cycles is pulled apart by two holds.
   constexpr double kConflictSquared = 1.01 * 1.01;
@@ -440,7 +465,7 @@ bool StretchLimitStage::sweepFromHolds(SolverState& state) {
     if (w[v] == 0.0) continue;
     const LimitedEdge* begin = anchors_.data() + anchor_begin_[i];
     const LimitedEdge* end = anchors_.data() + anchor_begin_[i + 1];
-    if (!anchor_beyond_[i] && std::none_of(begin, end, [this](const LimitedEdge& edge) {
+    if (edges_tested && !anchor_beyond_[i] && std::none_of(begin, end, [this](const LimitedEdge& edge) {
           return moved_in_sweep_[edge.a] == sweep_;
         }))
       continue;

@@ -156,7 +156,8 @@ class StretchLimitStage : public ConstraintStage {
   /// The sweep outwards from the holds (see solve()), logging what it overwrites in undo_. False if a vertex
   /// is pulled apart by anchors it cannot all reach (two holds farther apart than the limit lets the cloth
   /// between them be).
-  bool sweepFromHolds(SolverState& state);
+  /// With `edges_tested`, findEdgesBeyond() has just filled anchor_beyond_ (see the sweep).
+  bool sweepFromHolds(SolverState& state, bool edges_tested);
   /// Whether any edge is beyond the limit at the current positions; fills anchor_beyond_ for the sweep.
   bool findEdgesBeyond(const SolverState& state, const ParallelChunks& parallel);
   /// One Gauss-Seidel pass over `edges`, the correction split by inverse mass.
