@@ -575,6 +575,41 @@ TEST(ClothSolver, EveryThreadCountGivesBitIdenticalStates) {
   EXPECT_EQ(options.validate(), "threads must be >= 0 (0 = all cores), got -1");
 }
 
+// The stages whose tests run on the threads only when there are several (the fold stops' first test, the
+// stretch limit's edge tests and the sweep that then visits only the vertices that can move; the rigidity's
+// lane copy) must give the bits of their one-thread loops. A flat cloth falling from a corner folds at the
+// pin's patch (the stops open) and, with a limit of 1.02, pulls edges past it in every substep of the swing.
+TEST(ClothSolver, FoldStopsAndStretchLimitGiveTheSameBitsOnEveryThreadCount) {
+  auto simulate = [](int threads) {
+    const int n = 30;
+    GridSpec grid;
+    grid.nx = grid.ny = n;
+    grid.plane = GridPlane::kXY;
+    SolverOptions options;
+    options.threads = threads;
+    options.self_collision.enabled = false;  // fold stops everywhere
+    options.stretch_limit = 1.02;
+    ClothSolver solver(makeGridMesh(grid), options);
+    solver.pin(0);
+    double worst_stretch = 0.0;
+    for (int s = 0; s < 60; ++s) {
+      solver.step(kStep);
+      worst_stretch = std::max(worst_stretch, solver.metrics().max_stretch);
+    }
+    EXPECT_FALSE(solver.metrics().recovered);
+    // The limit acted: the swing stretches edges to it and no further than its one pass leaves.
+    EXPECT_GT(worst_stretch, 1.02);
+    EXPECT_EQ(solver.metrics().degenerate_triangles, 0);
+    return solver.positions();
+  };
+  const std::vector<Vec3> one = simulate(1);
+  for (const int threads : {2, 3}) {
+    const std::vector<Vec3> other = simulate(threads);
+    ASSERT_EQ(one.size(), other.size());
+    EXPECT_EQ(std::memcmp(one.data(), other.data(), one.size() * sizeof(Vec3)), 0) << threads << " threads";
+  }
+}
+
 // The colour sweep on several threads (TbbChunks::forColours(), the springs' and strain triangles'
 // Gauss-Seidel order): every item exactly once, in the parts of its own colour, and no part of a colour
 // before every part of the colours before it has ended, empty colours included; also when TBB may run one
