@@ -842,6 +842,13 @@ void SelfCollision::findCandidates(const std::vector<Vec3>& positions, const std
   ++builds_;
   const std::size_t n = positions.size();
   local_ = !vertices.empty();
+  // A full build that found the whole cloth flat skipped the refit (wholeClothFlat()); the first re-find
+  // after it does that refit now, before any path changes, so that it sees the hierarchy the build would have
+  // left.
+  if (local_ && hierarchy_stale_) {
+    refit(true);
+    hierarchy_stale_ = false;
+  }
   if (!local_) {
     origin_time_ = start_time;
     origin_.resize(n);
@@ -906,7 +913,16 @@ void SelfCollision::findCandidates(const std::vector<Vec3>& positions, const std
   } else {
     query_time_ = start_time;
     full_leaf_pairs_ = 0;
+    // A cloth that was flat as a whole at the last build (a curtain, a cloth on a table) is tested as one
+    // patch first: one pass over the triangles instead of the refit of every box and cone, which was nearly
+    // all of its self-collision time (3.3 of 3.4 ms a step for the 100 x 100 curtain; docs/results.md).
+    if (whole_cloth_was_flat_ && wholeClothFlat(positions)) {
+      hierarchy_stale_ = true;
+      return;
+    }
     refit(true);
+    hierarchy_stale_ = false;
+    whole_cloth_was_flat_ = nodes_[0].connected && nodes_[0].angle <= kFlatConeAngle;
   }
   selfPairs(0);
   if (local_) {
@@ -955,6 +971,43 @@ void mergeCones(const Vec3& axis_a, double angle_a, const Vec3& axis_b, double a
 // Bottom-up: a leaf's box holds its triangles' vertex boxes, and its cone the normals of its triangles both
 // now and at the horizon's end (the path between is close to straight over two steps), each widened by the
 // tilt the slack allows.
+// The whole cloth as one patch: the cone of every triangle's normal at the build's start (`now`) and at the
+// horizon's end, as a leaf takes its own (refitNode()), with the largest slack tilt. Within kFlatConeAngle
+// the connected cloth has no pair that can come within the thickness over the horizon (selfPairs()), which is
+// what the refitted hierarchy would find at its root: its cone holds its leaves' cones and is never narrower
+// than this one. A torn or collapsed triangle makes it not flat, as it makes its leaf's cone unbounded.
+bool SelfCollision::wholeClothFlat(const std::vector<Vec3>& now) {
+  if (!nodes_[0].connected) return false;
+  const std::size_t count = ordered_triangle_vertices_.size();
+  flat_normals_.resize(2 * count);
+  Vec3 sum = Vec3::Zero();
+  double tilt = 0.0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const Triangle& tri = ordered_triangle_vertices_[k];
+    const Vec3 &a = now[tri[0]], &b = now[tri[1]], &c = now[tri[2]];
+    const double limit2 = ordered_torn_limit2_[k];
+    if ((b - a).squaredNorm() > limit2 || (c - b).squaredNorm() > limit2 || (a - c).squaredNorm() > limit2)
+      return false;
+    const Vec3 normal_now = (b - a).cross(c - a);
+    const Vec3 later = (end_positions_[tri[1]] - end_positions_[tri[0]])
+                           .cross(end_positions_[tri[2]] - end_positions_[tri[0]]);
+    const double now_norm = normal_now.norm(), later_norm = later.norm();
+    if (!(now_norm > 0.0 && later_norm > 0.0)) return false;
+    flat_normals_[2 * k] = normal_now / now_norm;
+    flat_normals_[2 * k + 1] = later / later_norm;
+    sum += flat_normals_[2 * k] + flat_normals_[2 * k + 1];
+    tilt = std::max(tilt, ordered_tilt_[k]);
+  }
+  const double sum_norm = sum.norm();
+  if (!(sum_norm > 0.0) || tilt >= kFlatConeAngle) return false;
+  const Vec3 axis = sum / sum_norm;
+  const double least_cosine = std::cos(kFlatConeAngle - tilt);
+  for (const Vec3& normal : flat_normals_) {
+    if (!(normal.dot(axis) >= least_cosine)) return false;
+  }
+  return true;
+}
+
 void SelfCollision::refit(bool every_cone) {
   // Every vertex's motion box at the query time (query_time_): one pass over the vertices.
   vertex_motion_.resize(rest_positions_.size());

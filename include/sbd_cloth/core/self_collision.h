@@ -148,6 +148,9 @@ class SelfCollision {
   /// Every vertex's motion box at query_time_ and every node, bottom-up; the cones of every node, or with
   /// `every_cone` false only of the nodes marked dirty (a local re-find that moved the query time).
   void refit(bool every_cone);
+  /// Whether the whole (connected) cloth is one patch within kFlatConeAngle from `now` (the build's start) to
+  /// the horizon's end (end_positions_): then it has no candidates, and the build need not refit.
+  bool wholeClothFlat(const std::vector<Vec3>& now);
   /// After `vertices` got new paths at `now` (s): the nodes that hold them are marked dirty and refitted,
   /// with their cones from the positions at `now`; either every vertex's motion box is moved to `now` or only
   /// theirs are updated at the kept query time (see self_collision.cpp).
@@ -373,6 +376,13 @@ class SelfCollision {
   // and a candidate's reach is not widened by the time since the build).
   double test_time_ = 0.0;
   long full_leaf_pairs_ = 0;                    // leaf pairs the latest full build visited
+  // The latest full build that refitted found the whole cloth flat (its root's cone within kFlatConeAngle):
+  // the next one tests that first (wholeClothFlat()).
+  bool whole_cloth_was_flat_ = false;
+  // The latest full build skipped the refit (the cloth was flat): the boxes and cones are those of an earlier
+  // one until the next re-find refits (findCandidates()).
+  bool hierarchy_stale_ = false;
+  std::vector<Vec3> flat_normals_;              // wholeClothFlat()'s scratch: two unit normals per triangle
   std::vector<Vec3> cone_positions_;            // per vertex of a dirty leaf: at a local re-find's start
   std::vector<double> slack_;                   // per vertex, m: how far it may stray from its path
   std::vector<Vec3> last_velocity_;             // at the previous beginStep()
