@@ -168,8 +168,8 @@ void FoldStops::solve(Vec3* x, const double* w, Vec3* held_impulse, Scope scope,
     const std::size_t phases[3] = {0, count, count + watched_.size()};
     // Set only for a hit, which is rare, and cleared after it is opened: a char store in every iteration may
     // alias anything and made the loop reload its arrays' addresses (the one-thread step 1 % slower).
-    first_test_hits_.resize(watched_.size(), 0);
-    char* const hits = first_test_hits_.data();
+    first_hits_.resize(watched_.size(), 0);
+    char* const hits = first_hits_.data();
     const std::array<int, 2>* const watched = watched_.data();
     const Vec3* const normals = normals_.data();
     parallel->forColours(phases, 2, kTrianglesPerChunk,

@@ -968,9 +968,6 @@ void mergeCones(const Vec3& axis_a, double angle_a, const Vec3& axis_b, double a
 
 }  // namespace
 
-// Bottom-up: a leaf's box holds its triangles' vertex boxes, and its cone the normals of its triangles both
-// now and at the horizon's end (the path between is close to straight over two steps), each widened by the
-// tilt the slack allows.
 // The whole cloth as one patch: the cone of every triangle's normal at the build's start (`now`) and at the
 // horizon's end, as a leaf takes its own (refitNode()), with the largest slack tilt. Within kFlatConeAngle
 // the connected cloth has no pair that can come within the thickness over the horizon (selfPairs()), which is
@@ -1008,6 +1005,9 @@ bool SelfCollision::wholeClothFlat(const std::vector<Vec3>& now) {
   return true;
 }
 
+// Bottom-up: a leaf's box holds its triangles' vertex boxes, and its cone the normals of its triangles both
+// now and at the horizon's end (the path between is close to straight over two steps), each widened by the
+// tilt the slack allows.
 void SelfCollision::refit(bool every_cone) {
   // Every vertex's motion box at the query time (query_time_): one pass over the vertices.
   vertex_motion_.resize(rest_positions_.size());

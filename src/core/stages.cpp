@@ -409,8 +409,7 @@ bool StretchLimitStage::findEdgesBeyond(const SolverState& state, const Parallel
   const Vec3* x = state.positions.data();
   const std::size_t reached = order_.size();
   // Zeroed here and set only where an edge is beyond, which is rare: a char store in every iteration may
-  // alias anything, and made the loop reload its arrays' addresses after each (the one-thread step 2 %
-  // slower).
+  // alias anything, and made the loop reload its arrays' addresses after each.
   anchor_beyond_.assign(reached, 0);
   char* const anchor_beyond = anchor_beyond_.data();
   const std::size_t* const anchor_begin = anchor_begin_.data();
@@ -454,8 +453,9 @@ bool StretchLimitStage::sweepFromHolds(SolverState& state, bool edges_tested) {
   const double* w = state.inverse_masses.data();
   const XpbdSubstep hard{0.0, 0.0};  // compliance 0 and no damping: alpha~ and gamma vanish
   // A vertex moves only at its own turn, so its edges to its anchors change only if it or an anchor has
-  // moved: a vertex none of whose anchors moved in this sweep and none of whose edges to them was beyond the
-  // limit before it (findEdgesBeyond()) would test them all and move nothing, and is passed over.
+  // moved: with `edges_tested` (findEdgesBeyond()), a vertex none of whose anchors moved in this sweep and
+  // none of whose edges to them was beyond the limit before it would test them all and move nothing, and is
+  // passed over.
   if (moved_in_sweep_.size() != state.vertexCount() || ++sweep_ == 0) {
     moved_in_sweep_.assign(state.vertexCount(), 0);
     sweep_ = 1;

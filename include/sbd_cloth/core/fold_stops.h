@@ -91,8 +91,7 @@ class FoldStops {
   std::vector<Vec3> normals_;  // scratch: the current unnormalised triangle normals
   std::vector<int> active_;    // scratch: the triangles a pass looks at
   std::vector<int> opened_;    // scratch: the triangles a pass opened
-  std::vector<char>
-      first_test_hits_;        // scratch per entry of watched_: its first test found it folded over all
+  std::vector<char> first_hits_;  // scratch per entry of watched_: 1 while its first test's hit is unopened
   std::vector<int> last_pass_; // scratch per triangle: the last pass that queued it for the next
   // Scope::kBesideHeldVertices, found again after heldChanged(): per vertex, on or beside a held vertex; the
   // entries of watched_ with such a corner; and the triangles whose normals their first test needs (they and
