@@ -343,6 +343,49 @@ TEST(SelfCollisionBroadPhase, VerticesThatLeaveTheirPathsOverAFlatSheetAreFoundA
   }
 }
 
+// A build that finds the whole cloth flat skips the refit (SelfCollision::wholeClothFlat()), so its boxes are
+// those of an earlier build; the first local re-find after it must refit before it looks for pairs. A held
+// 10 x 10 sheet is built flat 1 m up (a refit), then lowered to 0 as a whole (flat: no refit, the boxes stay
+// 1 m up). At substep 3 its free corner vertex is moved to a quarter thickness above the sheet's middle,
+// faster than its path can follow: the re-find must pair it with the triangles below it and push it up to the
+// thickness. Against the boxes left 1 m up it would find nothing and stay where it was put.
+TEST(SelfCollisionBroadPhase, AReFindAfterAFlatBuildFindsPairsWhereTheClothIsNow) {
+  GridSpec grid;
+  grid.nx = grid.ny = 10;
+  grid.origin = Vec3(0.0, 0.0, 1.0);
+  const ClothMesh mesh = makeGridMesh(grid);
+  const MeshTopology topology(mesh);
+  const std::size_t n = mesh.positions.size();
+  const double thickness = 0.02, dt = 1.0 / 60.0, h = dt / 10.0;
+  SelfCollision detector(mesh.triangles, topology, mesh.positions, thickness);
+  std::vector<double> inverse_masses(n, 0.0);
+  inverse_masses[0] = 1.0;  // the corner at (0, 0)
+  const std::vector<Vec3> velocities(n, Vec3::Zero());
+  std::vector<Vec3> x = mesh.positions;
+  for (int step = 0; step < 3; ++step) {
+    if (step == 1) {
+      for (Vec3& p : x) p.z() = 0.0;  // lowered as a whole between the steps
+    }
+    detector.beginStep(x, velocities, inverse_masses, Vec3::Zero(), dt, thickness, 10);
+    ASSERT_EQ(detector.vertexTriangleCandidates() + detector.edgeEdgeCandidates(), 0u) << "step " << step;
+    if (step < 2) {
+      for (int substep = 0; substep < 10; ++substep) {
+        const std::vector<Vec3> previous = x;
+        detector.solve(&x, previous, inverse_masses, 0.0, h, substep, 10);
+      }
+    }
+  }
+  const Vec3 above_middle(0.5, 0.5, 0.25 * thickness);  // inside a triangle of the sheet (cells of 1/9 m)
+  for (int substep = 0; substep < 10; ++substep) {
+    const std::vector<Vec3> previous = x;
+    if (substep == 3) x[0] = above_middle;
+    detector.solve(&x, previous, inverse_masses, 0.0, h, substep, 10);
+  }
+  EXPECT_GT(detector.vertexTriangleCandidates(), 0u);
+  EXPECT_NEAR(x[0].z(), thickness, 1e-12);
+  EXPECT_EQ(x[0].head<2>(), above_middle.head<2>());  // no friction: pushed along the sheet's normal
+}
+
 // The wad's states, on positions set by the test (so the steps are exact on every compiler): a 16 x 16 sheet
 // whose vertices all lie in a 1 cm ball runs out of the work bound at every step, so from its 16th step
 // (after 15 steps over the bound) it is a wad with a thirty-second of the bound, and a probe with an eighth 3
