@@ -970,9 +970,11 @@ void mergeCones(const Vec3& axis_a, double angle_a, const Vec3& axis_b, double a
 
 // The whole cloth as one patch: the cone of every triangle's normal at the build's start (`now`) and at the
 // horizon's end, as a leaf takes its own (refitNode()), with the largest slack tilt. Within kFlatConeAngle
-// the connected cloth has no pair that can come within the thickness over the horizon (selfPairs()), which is
-// what the refitted hierarchy would find at its root: its cone holds its leaves' cones and is never narrower
-// than this one. A torn or collapsed triangle makes it not flat, as it makes its leaf's cone unbounded.
+// the connected cloth has no pair that can come within the thickness over the horizon (the argument of
+// selfPairs()). The refitted hierarchy's root cone holds its leaves' cones and is never narrower than this
+// one, so it may not find the cloth flat and may still pair some primitives, none of which can then come
+// within the thickness: skipping them loses no contact. A torn or collapsed triangle makes the cloth not
+// flat, as it makes its leaf's cone unbounded.
 bool SelfCollision::wholeClothFlat(const std::vector<Vec3>& now) {
   if (!nodes_[0].connected) return false;
   const std::size_t count = ordered_triangle_vertices_.size();
