@@ -968,6 +968,27 @@ void mergeCones(const Vec3& axis_a, double angle_a, const Vec3& axis_b, double a
 
 }  // namespace
 
+bool SelfCollision::triangleTorn(int k, const std::vector<Vec3>& now) const {
+  const Triangle& tri = ordered_triangle_vertices_[k];
+  const Vec3 &a = now[tri[0]], &b = now[tri[1]], &c = now[tri[2]];
+  const double limit2 = ordered_torn_limit2_[k];
+  return (b - a).squaredNorm() > limit2 || (c - b).squaredNorm() > limit2 || (a - c).squaredNorm() > limit2;
+}
+
+bool SelfCollision::triangleUnitNormals(int k, const std::vector<Vec3>& now, Vec3* at_now,
+                                        Vec3* at_end) const {
+  const Triangle& tri = ordered_triangle_vertices_[k];
+  const Vec3 &a = now[tri[0]], &b = now[tri[1]], &c = now[tri[2]];
+  const Vec3 normal_now = (b - a).cross(c - a);
+  const Vec3 later = (end_positions_[tri[1]] - end_positions_[tri[0]])
+                         .cross(end_positions_[tri[2]] - end_positions_[tri[0]]);
+  const double now_norm = normal_now.norm(), later_norm = later.norm();
+  if (!(now_norm > 0.0 && later_norm > 0.0)) return false;
+  *at_now = normal_now / now_norm;
+  *at_end = later / later_norm;
+  return true;
+}
+
 // The whole cloth as one patch: the cone of every triangle's normal at the build's start (`now`) and at the
 // horizon's end, as a leaf takes its own (refitNode()), with the largest slack tilt. Within kFlatConeAngle
 // the connected cloth has no pair that can come within the thickness over the horizon (the argument of
@@ -982,18 +1003,10 @@ bool SelfCollision::wholeClothFlat(const std::vector<Vec3>& now) {
   Vec3 sum = Vec3::Zero();
   double tilt = 0.0;
   for (std::size_t k = 0; k < count; ++k) {
-    const Triangle& tri = ordered_triangle_vertices_[k];
-    const Vec3 &a = now[tri[0]], &b = now[tri[1]], &c = now[tri[2]];
-    const double limit2 = ordered_torn_limit2_[k];
-    if ((b - a).squaredNorm() > limit2 || (c - b).squaredNorm() > limit2 || (a - c).squaredNorm() > limit2)
+    const int t = static_cast<int>(k);
+    if (triangleTorn(t, now) ||
+        !triangleUnitNormals(t, now, &flat_normals_[2 * k], &flat_normals_[2 * k + 1]))
       return false;
-    const Vec3 normal_now = (b - a).cross(c - a);
-    const Vec3 later = (end_positions_[tri[1]] - end_positions_[tri[0]])
-                           .cross(end_positions_[tri[2]] - end_positions_[tri[0]]);
-    const double now_norm = normal_now.norm(), later_norm = later.norm();
-    if (!(now_norm > 0.0 && later_norm > 0.0)) return false;
-    flat_normals_[2 * k] = normal_now / now_norm;
-    flat_normals_[2 * k + 1] = later / later_norm;
     sum += flat_normals_[2 * k] + flat_normals_[2 * k + 1];
     tilt = std::max(tilt, ordered_tilt_[k]);
   }
@@ -1109,11 +1122,7 @@ void SelfCollision::refitNode(int index, const std::vector<Vec3>& now, bool cone
   bool torn[kLeafTriangles];
   bool any_torn = false;
   for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
-    const Triangle& tri = ordered_triangle_vertices_[k];
-    const Vec3 &a = now[tri[0]], &b = now[tri[1]], &c = now[tri[2]];
-    const double limit2 = ordered_torn_limit2_[k];
-    const bool is_torn =
-        (b - a).squaredNorm() > limit2 || (c - b).squaredNorm() > limit2 || (a - c).squaredNorm() > limit2;
+    const bool is_torn = triangleTorn(k, now);
     torn[k - node.triangle_begin] = is_torn;
     torn_[ordered_triangles_[k]] = is_torn;
     any_torn = any_torn || is_torn;
@@ -1150,23 +1159,16 @@ void SelfCollision::refitNode(int index, const std::vector<Vec3>& now, bool cone
   Vec3 sum = Vec3::Zero();
   bool degenerate = false;
   for (int k = node.triangle_begin; k < node.triangle_end; ++k) {
-    const Triangle& tri = ordered_triangle_vertices_[k];
     if (torn[k - node.triangle_begin]) {
       degenerate = true;  // a torn patch is not flat
       continue;
     }
     tilt = std::max(tilt, ordered_tilt_[k]);
-    const Vec3 &a = now[tri[0]], &b = now[tri[1]], &c = now[tri[2]];
-    const Vec3 normal_now = (b - a).cross(c - a);
-    const Vec3 later = (end_positions_[tri[1]] - end_positions_[tri[0]])
-                           .cross(end_positions_[tri[2]] - end_positions_[tri[0]]);
-    const double now_norm = normal_now.norm(), later_norm = later.norm();
-    if (!(now_norm > 0.0 && later_norm > 0.0)) {
+    if (!triangleUnitNormals(k, now, &normals[count], &normals[count + 1])) {
       degenerate = true;
       continue;
     }
-    normals[count++] = normal_now / now_norm;
-    normals[count++] = later / later_norm;
+    count += 2;
     sum += normals[count - 2] + normals[count - 1];
   }
   const double sum_norm = sum.norm();

@@ -415,11 +415,8 @@ bool StretchLimitStage::findEdgesBeyond(const SolverState& state, const Parallel
   const std::size_t* const anchor_begin = anchor_begin_.data();
   const LimitedEdge* const anchors = anchors_.data();
   const LimitedEdge* const free_edges = free_edges_.data();
-  const double limit = limit_;
-  auto beyond = [x, limit](const LimitedEdge& edge) {  // beyondLimit() in the same operations, on locals
-    const double max_length = limit * edge.rest_length;
-    return (x[edge.a] - x[edge.b]).squaredNorm() > max_length * max_length;
-  };
+  const double limit = limit_;  // a local: the loops below then keep it in a register
+  auto beyond = [x, limit](const LimitedEdge& edge) { return beyondLimit(edge, x, limit); };
   std::atomic<bool> any{false};
   const std::size_t phases[3] = {0, reached, reached + free_edges_.size()};
   // Two "colours" of one sweep, the reached vertices and the free edges, each part writing its own flags.
@@ -456,7 +453,7 @@ bool StretchLimitStage::sweepFromHolds(SolverState& state, bool edges_tested) {
   // moved: with `edges_tested` (findEdgesBeyond()), a vertex none of whose anchors moved in this sweep and
   // none of whose edges to them was beyond the limit before it would test them all and move nothing, and is
   // passed over.
-  if (moved_in_sweep_.size() != state.vertexCount() || ++sweep_ == 0) {
+  if (edges_tested && (moved_in_sweep_.size() != state.vertexCount() || ++sweep_ == 0)) {
     moved_in_sweep_.assign(state.vertexCount(), 0);
     sweep_ = 1;
   }
@@ -479,7 +476,7 @@ bool StretchLimitStage::sweepFromHolds(SolverState& state, bool edges_tested) {
         const double max_length = maxLength(*edge);
         if (!(length_squared > max_length * max_length)) continue;
         moved = true;
-        moved_in_sweep_[v] = sweep_;
+        if (edges_tested) moved_in_sweep_[v] = sweep_;
         undo_.emplace_back(&x[v], x[v]);
         Vec3& impulse = state.held_impulse[w[anchor] == 0.0 ? anchor : root_[v]];
         undo_.emplace_back(&impulse, impulse);

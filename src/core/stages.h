@@ -142,11 +142,12 @@ class StretchLimitStage : public ConstraintStage {
   };
   /// The longest the edge may be, m.
   double maxLength(const LimitedEdge& edge) const { return limit_ * edge.rest_length; }
-  /// Whether the edge is longer than its limit at positions x.
-  bool beyondLimit(const LimitedEdge& edge, const Vec3* x) const {
-    const double max_length = maxLength(edge);
+  /// Whether the edge is longer than `limit` times its rest length at positions x.
+  static bool beyondLimit(const LimitedEdge& edge, const Vec3* x, double limit) {
+    const double max_length = limit * edge.rest_length;
     return (x[edge.a] - x[edge.b]).squaredNorm() > max_length * max_length;
   }
+  bool beyondLimit(const LimitedEdge& edge, const Vec3* x) const { return beyondLimit(edge, x, limit_); }
   /// The edge as a hard, tension-only spring whose rest length is its limit.
   DistanceSpring limitSpring(const LimitedEdge& edge) const { return {edge.a, edge.b, maxLength(edge), true}; }
   /// Sorts the vertices that a held vertex reaches by their graph distance from the held vertices (then by

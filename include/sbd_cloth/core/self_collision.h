@@ -151,6 +151,11 @@ class SelfCollision {
   /// Whether the whole (connected) cloth is one patch within kFlatConeAngle from `now` (the build's start) to
   /// the horizon's end (end_positions_): then it has no candidates, and the build need not refit.
   bool wholeClothFlat(const std::vector<Vec3>& now);
+  /// Triangle k of the hierarchy order stretched past kTornStretch at `now`.
+  bool triangleTorn(int k, const std::vector<Vec3>& now) const;
+  /// Triangle k's unit normals at `now` and at the horizon's end (end_positions_); false if either is
+  /// degenerate.
+  bool triangleUnitNormals(int k, const std::vector<Vec3>& now, Vec3* at_now, Vec3* at_end) const;
   /// After `vertices` got new paths at `now` (s): the nodes that hold them are marked dirty and refitted,
   /// with their cones from the positions at `now`; either every vertex's motion box is moved to `now` or only
   /// theirs are updated at the kept query time (see self_collision.cpp).
