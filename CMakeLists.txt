@@ -167,6 +167,8 @@ if(CATKIN_ENABLE_TESTING)
     target_compile_options(${core_test} PRIVATE ${SBD_CLOTH_WARNINGS})
     target_compile_definitions(${core_test} PRIVATE SBD_CLOTH_TEST_DATA="${PROJECT_SOURCE_DIR}/test/data")
   endforeach()
+  # test_self_collision checks the grid of the rest filter (src/core/box_pairs.h) directly.
+  target_include_directories(test_self_collision PRIVATE src/core)
   # test_solver checks the solver's threads (src/core/parallel.h) directly, with TBB limited by its global_control.
   target_include_directories(test_solver PRIVATE src/core)
   target_link_libraries(test_solver TBB::tbb)

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -24,6 +23,26 @@ constexpr std::uint64_t pairKey(std::size_t first, std::size_t second) {
 }
 constexpr int firstOf(std::uint64_t key) { return static_cast<int>(key >> 32); }
 constexpr int secondOf(std::uint64_t key) { return static_cast<int>(key & 0xffffffffu); }
+
+/// CSR lists from pair keys (first << 32 | second) in any order: list `first` holds every `second`,
+/// ascending; with `both_orders` each pair also puts `first` in the list of `second`.
+void fillSortedLists(const std::vector<std::uint64_t>& pairs, std::size_t lists, bool both_orders,
+                     std::vector<int>* offsets, std::vector<int>* items) {
+  std::vector<int>& start = *offsets;
+  start.assign(lists + 1, 0);
+  for (const std::uint64_t key : pairs) {
+    ++start[firstOf(key) + 1];
+    if (both_orders) ++start[secondOf(key) + 1];
+  }
+  for (std::size_t k = 0; k < lists; ++k) start[k + 1] += start[k];
+  items->resize(static_cast<std::size_t>(start[lists]));
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (const std::uint64_t key : pairs) {
+    (*items)[fill[firstOf(key)]++] = secondOf(key);
+    if (both_orders) (*items)[fill[secondOf(key)]++] = firstOf(key);
+  }
+  for (std::size_t k = 0; k < lists; ++k) std::sort(items->begin() + start[k], items->begin() + start[k + 1]);
+}
 
 /// The most a contact's correction may move one particle, in units of the correction (applyCorrection()).
 constexpr double kMaxLeverage = 4.0;
@@ -455,8 +474,24 @@ void SelfCollision::buildRestFilter() {
     const Vec3 &x0 = rest_positions_[edges_[e].a], &x1 = rest_positions_[edges_[e].b];
     edge_boxes[e] = {x0.cwiseMin(x1) - half, x0.cwiseMax(x1) + half};
   }
+  // The pairs go into their lists by a counting sort (a count per list, then a fill), and each short list is
+  // sorted on its own: a sort of every pair's key took 90 ms of a 250 x 250 cloth's start-up. The edges come
+  // first, as they have more pairs: the vertices then reuse the finder's and the pairs' memory (fresh memory
+  // costs its page faults, which were a fifth of this start-up).
   detail::BoxPairFinder finder;
   std::vector<std::uint64_t> pairs;
+  // Both orders of each edge pair, so that either edge's list can be searched.
+  finder.find(edge_boxes, edge_boxes, true, [&](std::size_t e, std::size_t f) {
+    double s, u;
+    const Edge &a = edges_[e], &b = edges_[f];
+    if (closestPointsOfSegments(rest_positions_[a.a], rest_positions_[a.b], rest_positions_[b.a],
+                                rest_positions_[b.b], &s, &u) < radius * radius) {
+      pairs.push_back(pairKey(e, f));
+    }
+  });
+  fillSortedLists(pairs, edges_.size(), true, &near_edge_offsets_, &near_edges_);
+
+  pairs.clear();
   finder.find(vertex_boxes, triangle_boxes, false, [&](std::size_t v, std::size_t t) {
     const Triangle& tri = triangles_[t];
     if (pointTriangleDistance(rest_positions_[v], rest_positions_[tri[0]], rest_positions_[tri[1]],
@@ -464,35 +499,7 @@ void SelfCollision::buildRestFilter() {
       pairs.push_back(pairKey(v, t));
     }
   });
-  std::sort(pairs.begin(), pairs.end());
-  near_triangle_offsets_.assign(rest_positions_.size() + 1, 0);
-  near_triangles_.clear();
-  for (std::uint64_t key : pairs) {
-    ++near_triangle_offsets_[firstOf(key) + 1];
-    near_triangles_.push_back(secondOf(key));
-  }
-  for (std::size_t v = 0; v < rest_positions_.size(); ++v)
-    near_triangle_offsets_[v + 1] += near_triangle_offsets_[v];
-
-  // Both orders of each edge pair, so that either edge's list can be searched.
-  pairs.clear();
-  finder.find(edge_boxes, edge_boxes, true, [&](std::size_t e, std::size_t f) {
-    double s, u;
-    const Edge &a = edges_[e], &b = edges_[f];
-    if (closestPointsOfSegments(rest_positions_[a.a], rest_positions_[a.b], rest_positions_[b.a],
-                                rest_positions_[b.b], &s, &u) < radius * radius) {
-      pairs.push_back(pairKey(e, f));
-      pairs.push_back(pairKey(f, e));
-    }
-  });
-  std::sort(pairs.begin(), pairs.end());
-  near_edge_offsets_.assign(edges_.size() + 1, 0);
-  near_edges_.clear();
-  for (std::uint64_t key : pairs) {
-    ++near_edge_offsets_[firstOf(key) + 1];
-    near_edges_.push_back(secondOf(key));
-  }
-  for (std::size_t e = 0; e < edges_.size(); ++e) near_edge_offsets_[e + 1] += near_edge_offsets_[e];
+  fillSortedLists(pairs, rest_positions_.size(), false, &near_triangle_offsets_, &near_triangles_);
 }
 
 // The hierarchy: median splits of the rest centroids along their longest extent (a rest-space BVH, refitted
@@ -509,7 +516,10 @@ void SelfCollision::buildHierarchy() {
   for (std::size_t t = 0; t < count; ++t) ordered_triangles_[t] = static_cast<int>(t);
   nodes_.clear();
   if (count == 0) return;
-  nodes_.reserve(2 * (count / kLeafTriangles + 1));
+  // A split leaves at least two triangles on each side, so there are fewer nodes than triangles: reserved
+  // (not touched) so that the nodes are not copied as they grow (a 250 x 250 cloth's 65,535 nodes of nearly
+  // 300 bytes outgrew the old reserve of one per two triangles and were moved to fresh memory).
+  nodes_.reserve(count);
   buildNode(0, static_cast<int>(count), centroids);
 
   // Ownership, leaf by leaf in preorder (which is also the order of the triangle ranges).
@@ -569,7 +579,10 @@ void SelfCollision::buildHierarchy() {
 
   // Connectivity of each node's triangles (union-find over shared vertices), and each triangle's tilt bound.
   std::vector<int> parent(count), first_triangle_of_vertex(rest_positions_.size(), -1);
-  std::function<int(int)> root = [&](int t) { return parent[t] == t ? t : parent[t] = root(parent[t]); };
+  auto root = [&parent](int t) {
+    while (parent[t] != t) t = parent[t] = parent[parent[t]];  // path halving
+    return t;
+  };
   for (Node& node : nodes_) {
     for (int k = node.triangle_begin; k < node.triangle_end; ++k) parent[k] = k;
     for (int k = node.triangle_begin; k < node.triangle_end; ++k) {

@@ -6,8 +6,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
+#include <set>
+#include <utility>
 
 #include "../../bench/self_collision_scenes.h"
+#include "box_pairs.h"  // src/core: the grid of the rest filter and of the intersection counter
 
 namespace sbd_cloth {
 namespace {
@@ -132,6 +136,49 @@ TEST(SelfCollisionKernels, AHeldLeverMovesItsFreeEndAtMostFourCorrections) {
     EXPECT_NEAR((a - a0).norm(), 4.0 * (kThickness - 0.002), 1e-12);
     EXPECT_LT(a.z(), 0.0);  // away from the vertex above
   }
+}
+
+// The grid reports every overlapping pair exactly once, as a test of every pair does: boxes of a flat layer
+// (a cloth's), boxes spread over more cells than the table has buckets (so that the grid wraps and far cells
+// share buckets), and boxes over too many cells to be stored (tested against every query), in one set and in
+// two.
+TEST(BoxPairs, TheGridFindsEveryOverlappingPairOnceAsTestingEveryPairDoes) {
+  using detail::Box;
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  auto boxes = [&](int count, double spread, double flatness, double size) {
+    std::vector<Box> result;
+    for (int k = 0; k < count; ++k) {
+      const Vec3 corner(spread * unit(random), spread * unit(random), flatness * spread * unit(random));
+      result.push_back({corner, corner + size * Vec3(unit(random), unit(random), unit(random))});
+    }
+    return result;
+  };
+  auto check = [](const std::vector<Box>& a, const std::vector<Box>& b, bool same_set) {
+    std::multiset<std::pair<std::size_t, std::size_t>> found;
+    detail::BoxPairFinder finder;
+    finder.find(a, b, same_set, [&](std::size_t i, std::size_t j) { found.insert({i, j}); });
+    std::multiset<std::pair<std::size_t, std::size_t>> expected;
+    for (std::size_t i = 0; i < a.size(); ++i)
+      for (std::size_t j = same_set ? i + 1 : 0; j < b.size(); ++j)
+        if (a[i].overlaps(b[j])) expected.insert({i, j});
+    EXPECT_FALSE(expected.empty());
+    EXPECT_EQ(found, expected);
+  };
+  // A layer 1 m wide, boxes about a grid cell across.
+  const std::vector<Box> layer = boxes(3000, 1.0, 0.0, 0.03);
+  check(layer, layer, true);
+  check(boxes(1000, 1.0, 0.0, 0.03), layer, false);
+  // A cube of about 300 cells a side: 2^25 cells against a table of 2^16 buckets, so the grid wraps.
+  const std::vector<Box> cube = boxes(4000, 3.0, 1.0, 0.02);
+  check(cube, cube, true);
+  // Two boxes far larger than the cells (over more than 4096 of them each), among the layer's.
+  std::vector<Box> with_large = layer;
+  with_large.push_back({Vec3(0.2, 0.2, -0.5), Vec3(0.8, 0.8, 0.5)});
+  with_large.push_back({Vec3(-5, -5, -5), Vec3(5, 5, 5)});
+  check(with_large, with_large, true);
+  check(layer, with_large, false);
+  check(with_large, layer, false);
 }
 
 TEST(SelfIntersections, MoellerTriangleTriangle) {
