@@ -56,7 +56,7 @@ class BoxPairFinder {
     Eigen::Array3i grid_lo = Eigen::Array3i::Constant(kFar), grid_hi = Eigen::Array3i::Constant(-kFar);
     for (std::size_t j = 0; j < b.size(); ++j) {
       const Eigen::Array3i lo = cellOf(b[j].min), hi = cellOf(b[j].max);
-      const std::int64_t cells = (hi - lo + 1).cast<std::int64_t>().prod();
+      const std::int64_t cells = cellCount(lo, hi);
       if (cells > kMaxCellsPerBox) {
         large_.push_back(static_cast<int>(j));
         continue;
@@ -89,7 +89,7 @@ class BoxPairFinder {
       const float qmax[3] = {up(query.max.x()), up(query.max.y()), up(query.max.z())};
       // No B box lies in a cell outside the grid's range, so the query's cells are clipped to it.
       const Eigen::Array3i lo = cellOf(query.min).max(grid_lo), hi = cellOf(query.max).min(grid_hi);
-      const std::int64_t cells = (hi - lo + 1).max(0).cast<std::int64_t>().prod();
+      const std::int64_t cells = cellCount(lo, hi);
       if (cells > kMaxCellsPerBox) {
         // A huge query box: test it against every B box directly.
         for (std::size_t j = 0; j < b.size(); ++j) {
@@ -148,6 +148,11 @@ class BoxPairFinder {
   };
   Eigen::Array3i cellOf(const Vec3& p) const {
     return ((p - offset_).array() * inverse_cell_).floor().cwiseMax(-1e9).cwiseMin(1e9).cast<int>();
+  }
+  /// Cells from lo to hi (none when hi < lo on an axis), in 64 bits: cellOf() clamps to +-1e9, and a box over
+  /// that whole range spans more cells than an int holds.
+  static std::int64_t cellCount(const Eigen::Array3i& lo, const Eigen::Array3i& hi) {
+    return (hi.cast<std::int64_t>() - lo.cast<std::int64_t>() + 1).max(0).prod();
   }
   /// Bits of the bucket index per axis: enough for the grid's range on each while the table stays within
   /// twice the entries (as large as the hash's was); past that the longest axes wrap.

@@ -172,10 +172,12 @@ TEST(BoxPairs, TheGridFindsEveryOverlappingPairOnceAsTestingEveryPairDoes) {
   // A cube of about 300 cells a side: 2^25 cells against a table of 2^16 buckets, so the grid wraps.
   const std::vector<Box> cube = boxes(4000, 3.0, 1.0, 0.02);
   check(cube, cube, true);
-  // Two boxes far larger than the cells (over more than 4096 of them each), among the layer's.
+  // Boxes far larger than the cells (over more than 4096 of them each), among the layer's; the last spans the
+  // whole range of cell coordinates, more cells along each axis than an int counts.
   std::vector<Box> with_large = layer;
   with_large.push_back({Vec3(0.2, 0.2, -0.5), Vec3(0.8, 0.8, 0.5)});
   with_large.push_back({Vec3(-5, -5, -5), Vec3(5, 5, 5)});
+  with_large.push_back({Vec3::Constant(-1e12), Vec3::Constant(1e12)});
   check(with_large, with_large, true);
   check(layer, with_large, false);
   check(with_large, layer, false);
