@@ -25,13 +25,15 @@ struct Box {
 /// hash). Every overlapping pair (i in A, j in B) is reported exactly once: in the cell that holds the lower
 /// corner of the two boxes' intersection. The cell size is the mean largest extent of the B boxes, so a
 /// typical box lies in at most 8 cells. With `same_set` (A == B) only pairs i < j are reported. Pairs come
-/// in the order of i, then of the cells of box i (z, y, x), then of j.
+/// in the order of i, then of the cells of box i (z, y, x), then of j, with the B boxes too large to store
+/// after those.
 ///
 /// Cells go to buckets by their coordinates modulo a power of two per axis, from the lowest cell that holds a
 /// B box: a cloth's grid then fits in the table without wrapping, neighbouring cells are neighbouring
 /// buckets, and a query reads a few runs of memory. With Teschner's hash of three large primes each cell
-/// went to a random place of a table twice the entries' size, and the 250 x 250 cloth's rest filter (two
-/// million entries, a 16 MB table) spent 0.6 s of its start-up in cache misses while filling and reading it.
+/// went to a random place of a table twice the entries' size: the two searches of the 250 x 250 cloth's rest
+/// filter (1.2 million entries for its edges, a 16 MB table) took 0.7 s of its start-up, most of it filling
+/// and reading that table at random (now 0.24 s, docs/results.md).
 class BoxPairFinder {
  public:
   template <class Emit>
