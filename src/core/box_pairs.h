@@ -1,5 +1,5 @@
 // Private to the core: all overlapping pairs of two sets of axis-aligned boxes, by a uniform grid.
-// Used by the self-collision broad phase and by the self-intersection counter.
+// Used by the self-collision's rest filter (once, at start-up) and by the self-intersection counter.
 #pragma once
 
 #include <sbd_cloth/core/types.h>
