@@ -1,5 +1,6 @@
 // Private to the core: all overlapping pairs of two sets of axis-aligned boxes, by a uniform grid.
-// Used by the self-collision's rest filter (once, at start-up) and by the self-intersection counter.
+// Used by the self-collision's rest filter (at start-up and when the thickness changes) and by the
+// self-intersection counter.
 #pragma once
 
 #include <sbd_cloth/core/types.h>
