@@ -127,6 +127,33 @@ const SpringNetwork* ClothSolver::springNetwork() const { return springs_; }
 
 const BendingRigidity& ClothSolver::bendingRigidity() const { return rigidity_->rigidity(); }
 
+namespace {
+
+void checkStepLength(double dt, const char* caller) {
+  if (!(std::isfinite(dt) && dt > 0.0))
+    throw std::invalid_argument(std::string(caller) + ": dt must be a positive number of seconds, got " +
+                                std::to_string(dt));
+}
+
+}  // namespace
+
+double ClothSolver::bendingRigidityRatio(double dt) const {
+  checkStepLength(dt, "ClothSolver::bendingRigidityRatio");
+  if (!(options_.bending_rigidity > 0.0) || options_.iterations > 1) return 0.0;
+  return bendingRigidity().numericalRatio(options_.bending_rigidity, dt / options_.substeps,
+                                          state_.inverse_masses);
+}
+
+int ClothSolver::substepsForExactRigidity(double dt) const {
+  const double ratio = bendingRigidityRatio(dt);
+  if (ratio <= 1.0) return options_.substeps;
+  // r ~ h^2 = (dt / substeps)^2: the ratio at one substep is ratio * substeps^2.
+  const double ratio_at_one = ratio * options_.substeps * options_.substeps;
+  int substeps = static_cast<int>(std::ceil(std::sqrt(ratio_at_one)));
+  while (ratio_at_one / (static_cast<double>(substeps) * substeps) > 1.0) ++substeps;  // sqrt's rounding
+  return substeps;
+}
+
 std::vector<const ConstraintStage*> ClothSolver::stages() const {
   std::vector<const ConstraintStage*> list;
   for (const auto& stage : stages_) list.push_back(stage.get());

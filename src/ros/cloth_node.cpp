@@ -145,6 +145,7 @@ bool ClothNode::init() {
   for (const ObstacleSpec& spec : obstacles_) state_.obstacle_names.push_back(spec.name);
   state_.obstacle_forces.resize(obstacles_.size());
   logSummary(mesh_description);
+  warnIfRigiditySoftened();
 
   // Only now that everything is valid: a refused config must not leave a publisher behind.
   diagnostics_ = std::make_unique<ClothDiagnostics>(nh_, private_nh_, options_.rate_hz, diagnostic_thresholds_);
@@ -218,6 +219,23 @@ std::string describeBending(const ClothSolver& solver) {
 }
 
 }  // namespace
+
+void ClothNode::warnIfRigiditySoftened() const {
+  const double dt = 1.0 / options_.rate_hz;
+  const double ratio = solver_->bendingRigidityRatio(dt);
+  if (ratio <= 1.0) return;
+  const SolverOptions& o = solver_->options();
+  // The rigidity's explicit step (docs/algorithm.md "Bending rigidity") is stable only for r_v <= 1; beyond,
+  // a vertex gets G / r_v, and the bending length goes as G^(1/3).
+  const std::string substeps_key = fullKey(private_nh_, "solver/substeps");
+  ROS_WARN(
+      "%s: %g N m is applied at down to 1/%.3g of itself where the cloth bends (a bending length down to "
+      "%.0f %%): at %s = %d and %g Hz the substep is too long for this mesh's rigidity step. %s >= %d gives "
+      "the full rigidity (the step's cost grows with the substeps).",
+      fullKey(private_nh_, "material/bending_rigidity").c_str(), o.bending_rigidity, ratio,
+      100.0 / std::cbrt(ratio), substeps_key.c_str(), o.substeps, options_.rate_hz, substeps_key.c_str(),
+      solver_->substepsForExactRigidity(dt));
+}
 
 void ClothNode::logSummary(const std::string& mesh_description) const {
   const MeshTopology& topology = solver_->topology();
@@ -370,6 +388,7 @@ void ClothNode::applyPending() {
     try {
       solver_->setOptions(*pending_options_);
       ROS_INFO("live tuning applied: %s", describeSolverOptions(solver_->options()).c_str());
+      warnIfRigiditySoftened();
     } catch (const std::exception& e) {
       ROS_WARN("live tuning refused, the previous options stay: %s", e.what());
     }

@@ -305,7 +305,13 @@ TEST(BendingRigidity, TheIteratedSolveProjectsTheKeptRows) {
 
 // A clamped strip of length 2 c (large deflection) settles on the elastica's tip deflection within a few per
 // cent already at 8 and 16 cells (docs/results.md "cantilever" has 25-100 cells at L/c = 1-4).
-double clampedStripDrop(int n, int substeps_per_cell2 = 4) {
+struct SettledStrip {
+  double drop;         ///< of the tip row below the clamp, m
+  double ratio;        ///< ClothSolver::bendingRigidityRatio(1/60 s) with the clamp held
+  int exact_substeps;  ///< ClothSolver::substepsForExactRigidity(1/60 s)
+};
+
+SettledStrip settleClampedStrip(int n, int substeps) {
   const double rigidity = 5e-6, density = 0.12;
   const double length = 2.0 * bendingLength(rigidity, density, 9.81);
   GridSpec grid;
@@ -317,20 +323,23 @@ double clampedStripDrop(int n, int substeps_per_cell2 = 4) {
   options.deformation_damping = 0.0;
   const double omega = 3.516 * std::sqrt(rigidity / (density * std::pow(length, 4)));
   options.air_drag = 2.0 * omega;
-  options.substeps = substeps_per_cell2 * n * n;  // 4 n^2 keeps BendingRigidity::numericalRatio below 1 (h ~ l^2)
+  options.substeps = substeps;
   ClothSolver solver(strip, options);
   for (int j = 0; j < grid.ny; ++j) {
     for (int i = 0; i < 3; ++i) solver.pin(j * grid.nx + i);
   }
-  std::vector<double> w;
-  for (std::size_t v = 0; v < strip.vertexCount(); ++v) {
-    w.push_back(solver.isPinned(static_cast<VertexIndex>(v)) ? 0.0 : 1.0 / solver.masses()[v]);
-  }
-  EXPECT_LE(solver.bendingRigidity().numericalRatio(rigidity, 1.0 / 60 / options.substeps, w), 1.0);
+  SettledStrip settled{0.0, solver.bendingRigidityRatio(1.0 / 60), solver.substepsForExactRigidity(1.0 / 60)};
   for (int s = 0; s < static_cast<int>(12.0 / omega * 60); ++s) solver.step(1.0 / 60);
-  double drop = 0.0;
-  for (int j = 0; j < grid.ny; ++j) drop -= solver.positions()[j * grid.nx + grid.nx - 1].z() / grid.ny;
-  return drop;
+  for (int j = 0; j < grid.ny; ++j)
+    settled.drop -= solver.positions()[j * grid.nx + grid.nx - 1].z() / grid.ny;
+  return settled;
+}
+
+double clampedStripDrop(int n, int substeps_per_cell2 = 4) {
+  // 4 n^2 substeps keep the rigidity in its exact range (h ~ l^2).
+  const SettledStrip settled = settleClampedStrip(n, substeps_per_cell2 * n * n);
+  EXPECT_LE(settled.ratio, 1.0);
+  return settled.drop;
 }
 
 TEST(BendingRigidity, ClampedStripConvergesOnTheElastica) {
@@ -349,6 +358,51 @@ TEST(BendingRigidity, ClampedStripConvergesOnTheElastica) {
 TEST(BendingRigidity, SettledStripDoesNotDependOnTheSubstep) {
   const double near_the_bound = clampedStripDrop(8, 4), finer = clampedStripDrop(8, 16);
   EXPECT_NEAR(near_the_bound / finer, 1.0, 1e-3) << near_the_bound << " m with 4 n^2 substeps, " << finer << " m with 16 n^2";
+}
+
+// Too few substeps for the mesh soften the rigidity where the strip bends (the explicit step's stability
+// bound divides it by up to the ratio), and the solver says so: the ratio grows as 1 / substeps^2, and the
+// substeps it names bring the strip back to the elastica (the node warns with these figures at start-up).
+TEST(BendingRigidity, TheRatioNamesTheSubstepsThatGiveTheFullRigidity) {
+  const int n = 8;
+  const SettledStrip exact = settleClampedStrip(n, 4 * n * n);
+  ASSERT_LE(exact.ratio, 1.0);
+  EXPECT_EQ(exact.exact_substeps, 4 * n * n);  // already exact: the substeps as they are
+
+  const int few = 4 * n * n / 6;
+  const SettledStrip soft = settleClampedStrip(n, few);
+  EXPECT_NEAR(soft.ratio / exact.ratio, std::pow(4.0 * n * n / few, 2), 1e-9 * soft.ratio / exact.ratio);
+  ASSERT_GT(soft.ratio, 1.0);
+  const int named = soft.exact_substeps;
+  EXPECT_GT(named, few);
+  EXPECT_LE(settleClampedStrip(n, named).ratio, 1.0);
+  EXPECT_GT(settleClampedStrip(n, named - 1).ratio, 1.0);  // the fewest
+  const double elastica =
+      solveCantileverElastica(2.0 * bendingLength(5e-6, 0.12, 9.81), 5e-6, 0.12 * 9.81).tip_deflection;
+  EXPECT_GT(soft.drop, 1.1 * exact.drop) << "with " << few << " substeps (ratio " << soft.ratio << ")";
+  EXPECT_LT(std::abs(settleClampedStrip(n, named).drop / elastica - 1.0), 0.05)
+      << "with " << named << " substeps";
+}
+
+TEST(BendingRigidity, TheRatioIsZeroWithoutRigidityOrWithIterationsAndRefusesABadStep) {
+  SolverOptions options;
+  ClothSolver with_rigidity(flatGrid(20), options);
+  EXPECT_GT(with_rigidity.bendingRigidityRatio(1.0 / 60), 0.0);
+  options.bending_rigidity = 0.0;
+  EXPECT_EQ(ClothSolver(flatGrid(20), options).bendingRigidityRatio(1.0 / 60), 0.0);
+  options.bending_rigidity = 5e-6;
+  options.iterations = 2;
+  ClothSolver iterated(flatGrid(20), options);
+  EXPECT_EQ(iterated.bendingRigidityRatio(1.0 / 60), 0.0);
+  EXPECT_EQ(iterated.substepsForExactRigidity(1.0 / 60), options.substeps);
+  try {
+    with_rigidity.bendingRigidityRatio(0.0);
+    FAIL() << "dt = 0 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(),
+                 "ClothSolver::bendingRigidityRatio: dt must be a positive number of seconds, got 0.000000");
+  }
+  EXPECT_THROW(with_rigidity.substepsForExactRigidity(std::nan("")), std::invalid_argument);
 }
 
 }  // namespace

@@ -129,6 +129,18 @@ class ClothSolver {
   /// The curvature elements of options().bending_rigidity (built for every mesh; solved while the rigidity
   /// is > 0).
   const BendingRigidity& bendingRigidity() const;
+  /// How far options().bending_rigidity is from its exact range for steps of dt seconds: the worst r_v of the
+  /// one-iteration rigidity step (BendingRigidity::numericalRatio at the substep dt / options().substeps,
+  /// over the free vertices). <= 1: every vertex gets the rigidity G exactly; above, the vertices that bend
+  /// most get down to G / ratio (the step's stability bound; docs/algorithm.md "Bending rigidity"), a bending
+  /// length down to c / ratio^(1/3). 0 while the rigidity is 0 or iterations > 1 (the iterated solve has no
+  /// such bound). r grows as (dt / substeps)^2 / l^4 (l the cell size): a fine mesh needs more substeps.
+  /// \throw std::invalid_argument if dt is not a positive finite number.
+  double bendingRigidityRatio(double dt) const;
+  /// The fewest substeps per step of dt seconds for which bendingRigidityRatio(dt) <= 1 with the other
+  /// options as they are (options().substeps when it already is). \throw std::invalid_argument if dt is not a
+  /// positive finite number.
+  int substepsForExactRigidity(double dt) const;
   /// The constraint stages in the order they run (constraint_stage.h).
   std::vector<const ConstraintStage*> stages() const;
   /// Ring levels in use (adaptive and lod; zero otherwise).

@@ -76,6 +76,9 @@ class ClothNode {
   };
 
   void logSummary(const std::string& mesh_description) const;
+  /// ROS_WARN when the solver's substeps are too few for the mesh to get the full bending rigidity at the
+  /// node's rate (ClothSolver::bendingRigidityRatio), naming the substeps that would.
+  void warnIfRigiditySoftened() const;
 
   // --- callbacks of the command thread: check, queue, (services) wait for the result
   void onCommandTopic(const ClothCommand::ConstPtr& command);
