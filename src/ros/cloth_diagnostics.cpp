@@ -104,6 +104,11 @@ void ClothDiagnostics::clothStatus(DiagnosticStatusWrapper& status) {
   status.add("triangles", triangle_count_);
   status.add("NaN recoveries", metrics_.recoveries);
   status.add("kinetic energy (J)", metrics_.kinetic_energy);
+  // Not a WARN: the node logs it at start-up, and a fine mesh at few substeps is a choice (speed), not a
+  // fault.
+  status.add("bending rigidity applied (fraction, worst vertex)",
+             rigidity_ratio_ > 1.0 ? 1.0 / rigidity_ratio_ : 1.0);
+  status.add("substeps for the full bending rigidity", exact_substeps_);
 }
 
 void ClothDiagnostics::graspStatus(DiagnosticStatusWrapper& status) {

@@ -145,10 +145,10 @@ bool ClothNode::init() {
   for (const ObstacleSpec& spec : obstacles_) state_.obstacle_names.push_back(spec.name);
   state_.obstacle_forces.resize(obstacles_.size());
   logSummary(mesh_description);
-  warnIfRigiditySoftened();
 
   // Only now that everything is valid: a refused config must not leave a publisher behind.
   diagnostics_ = std::make_unique<ClothDiagnostics>(nh_, private_nh_, options_.rate_hz, diagnostic_thresholds_);
+  checkRigidityRange();
   tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_);  // its own spinning thread
   markers_pub_ = private_nh_.advertise<visualization_msgs::MarkerArray>("markers", 1);
   state_pub_ = private_nh_.advertise<ClothState>("state", 10);
@@ -220,9 +220,10 @@ std::string describeBending(const ClothSolver& solver) {
 
 }  // namespace
 
-void ClothNode::warnIfRigiditySoftened() const {
+void ClothNode::checkRigidityRange() {
   const double dt = 1.0 / options_.rate_hz;
   const double ratio = solver_->bendingRigidityRatio(dt);
+  diagnostics_->rigidityRange(ratio, solver_->substepsForExactRigidity(dt));
   if (ratio <= 1.0) return;
   const SolverOptions& o = solver_->options();
   // The rigidity's explicit step (docs/algorithm.md "Bending rigidity") is stable only for r_v <= 1; beyond,
@@ -388,7 +389,7 @@ void ClothNode::applyPending() {
     try {
       solver_->setOptions(*pending_options_);
       ROS_INFO("live tuning applied: %s", describeSolverOptions(solver_->options()).c_str());
-      warnIfRigiditySoftened();
+      checkRigidityRange();
     } catch (const std::exception& e) {
       ROS_WARN("live tuning refused, the previous options stay: %s", e.what());
     }

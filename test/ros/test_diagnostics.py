@@ -6,9 +6,12 @@
   * a grasp whose tf frame stops being published: "sbd_cloth: grasps" turns WARN, its message naming the grasp and
     the frame, within a few seconds; after the RELEASE it is OK again with 0 active grasps;
   * a provoked level: node sbd_cloth_strict runs the same cloth with diagnostics/max_stretch 1.0001, which the
-    hanging cloth exceeds: "sbd_cloth_strict: cloth" is WARN "over-stretched: max stretch ...".
+    hanging cloth exceeds: "sbd_cloth_strict: cloth" is WARN "over-stretched: max stretch ...";
+  * the bending rigidity's range: the normal node's cloth gets all of it (fraction 1 at its 10 substeps); the strict
+    node, at 1 substep per tick, gets a fraction of it, and its status names the substeps that give all of it.
 Every wait is bounded.
 """
+import math
 import sys
 import threading
 import unittest
@@ -69,6 +72,8 @@ class DiagnosticsTest(unittest.TestCase):
         for key in ('max stretch', 'degenerate triangles', 'NaN recoveries'):
             self.assertIn(key, self.values(cloth))
         self.assertEqual(self.values(cloth)['NaN recoveries'], '0')
+        self.assertEqual(self.values(cloth)['bending rigidity applied (fraction, worst vertex)'], '1')
+        self.assertEqual(self.values(cloth)['substeps for the full bending rigidity'], '10')
         grasps = self.wait_for('sbd_cloth: grasps', DiagnosticStatus.OK, '0 active grasp(s)')
         self.assertEqual(self.values(grasps)['active grasps'], '0')
 
@@ -111,6 +116,15 @@ class DiagnosticsTest(unittest.TestCase):
         cloth = self.wait_for('sbd_cloth_strict: cloth', DiagnosticStatus.WARN, 'over-stretched: max stretch')
         self.assertEqual(self.values(cloth)['max stretch WARN above'], '1.0001')
         self.assertGreater(float(self.values(cloth)['max stretch']), 1.0001)
+
+    def test_4_too_few_substeps_give_a_fraction_of_the_rigidity(self):
+        cloth = self.wait_for('sbd_cloth_strict: cloth', DiagnosticStatus.WARN, 'over-stretched')
+        fraction = float(self.values(cloth)['bending rigidity applied (fraction, worst vertex)'])
+        substeps = int(self.values(cloth)['substeps for the full bending rigidity'])
+        self.assertGreater(fraction, 0.0)
+        self.assertLess(fraction, 1.0)
+        # The ratio grows as 1 / substeps^2: the named count is the fewest with a ratio <= 1.
+        self.assertEqual(substeps, math.ceil(math.sqrt(1.0 / fraction) - 1e-9))
 
 
 if __name__ == '__main__':

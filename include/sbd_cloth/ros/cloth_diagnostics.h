@@ -1,9 +1,10 @@
 // The node's health on /diagnostics (ROS adapter, diagnostic_updater): three statuses, published about once a
 // second from the tick (so rqt_robot_monitor and the diagnostic aggregator show them):
-//   "<node>: simulation"  achieved rate against ~rate (WARN below 90 % of the ticks ROS time asked for), tick time
+//   "<node>: simulation"  achieved rate against ~rate (WARN below 90 % of the ticks ROS time asked for), tick
+//   time
 //   "<node>: cloth"       max stretch and degenerate triangles (WARN above ~diagnostics/max_stretch and
-//                         ~diagnostics/degenerate_fraction), NaN recoveries (ERROR when one happened since the
-//                         last report)
+//                         ~diagnostics/degenerate_fraction), NaN recoveries (ERROR when one happened since
+//                         the last report), the fraction of the bending rigidity the substeps allow
 //   "<node>: grasps"      active grasps and their frames (WARN while a frame is lost)
 // The thresholds are parameters (loadDiagnosticThresholds); docs/node.md "Diagnostics" lists every value.
 #pragma once
@@ -52,6 +53,12 @@ class ClothDiagnostics {
             const std::vector<Grasp>& grasps);
   /// Every rate window.
   void rateWindow(const RateWindow& window) { window_ = window; }
+  /// At start-up and after live tuning: ClothSolver::bendingRigidityRatio at the node's rate and
+  /// substepsForExactRigidity (the cloth status shows the fraction of the rigidity the cloth gets).
+  void rigidityRange(double ratio, int exact_substeps) {
+    rigidity_ratio_ = ratio;
+    exact_substeps_ = exact_substeps;
+  }
 
  private:
   void simulationStatus(diagnostic_updater::DiagnosticStatusWrapper& status);
@@ -71,6 +78,8 @@ class ClothDiagnostics {
   std::size_t triangle_count_ = 0;
   std::vector<Grasp> grasps_;
   int reported_recoveries_ = 0;  ///< recoveries at the last cloth report
+  double rigidity_ratio_ = 0.0;
+  int exact_substeps_ = 0;
 };
 
 }  // namespace sbd_cloth

@@ -76,9 +76,10 @@ class ClothNode {
   };
 
   void logSummary(const std::string& mesh_description) const;
-  /// ROS_WARN when the solver's substeps are too few for the mesh to get the full bending rigidity at the
-  /// node's rate (ClothSolver::bendingRigidityRatio), naming the substeps that would.
-  void warnIfRigiditySoftened() const;
+  /// Gives the diagnostics the fraction of the bending rigidity the cloth gets at the node's rate
+  /// (ClothSolver::bendingRigidityRatio), and ROS_WARNs when the substeps are too few for all of it, naming
+  /// the substeps that would do.
+  void checkRigidityRange();
 
   // --- callbacks of the command thread: check, queue, (services) wait for the result
   void onCommandTopic(const ClothCommand::ConstPtr& command);
