@@ -9,12 +9,14 @@
 //                   [--json] [--hang corners|corner]
 //                   [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0]
 //                   [--tight-level 0] [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4]
-//                   [--obstacles] [--bending-rigidity 5e-6] [--stretch-limit 1.2]
+//                   [--obstacles] [--bending-rigidity 5e-6] [--stretch-limit 1.2] [--implicit-rigidity]
 // --obstacles runs every size twice, interleaved: without obstacles and pressed by 10 colliders (5 boxes, 5
 // capsules) plus a 20,000-triangle mesh sphere, and reports the share of the step the contact stage costs.
 //                   [--self-collision on|off|both]
 // --self-collision both runs every size with self-collision on and off, interleaved, and prints their ratio.
 //                   [--threads 1]
+// --implicit-rigidity: SolverOptions::implicit_rigidity (the rigidity solved implicitly where the substep is
+// too long for its explicit step; the JSON's rigidity_iterations_per_substep counts its iterations).
 // --threads N: the solver's threads (SolverOptions::threads; 0 = all cores); a list (--threads 1,2) runs each
 // count in turn, interleaved, so that the scaling comes from one run.
 #include <sbd_cloth/core/cloth_solver.h>
@@ -58,6 +60,7 @@ struct BenchOptions {
   std::vector<int> threads = {1};
   double bending_rigidity = -1.0;   // N m; < 0 = the solver's default (the cotton_shirting preset's), 0 = off
   double stretch_limit = -1.0;      // < 0 = the solver's default (1.2), 0 = off
+  bool implicit_rigidity = false;
 };
 
 struct BenchResult {
@@ -74,6 +77,7 @@ struct BenchResult {
   double build_ms = 0.0;
   bool self_collision = false;
   int threads = 1;
+  double rigidity_iterations_per_substep = 0.0;  // options.implicit_rigidity's CG iterations
 };
 
 /// Prints the usage and exits: to stderr with status 2 after a problem, to stdout with status 0 for --help.
@@ -88,7 +92,7 @@ struct BenchResult {
       " [--normalized] [--json] [--hang corners|corner]"
       " [--bending none|crossover|dihedral|isometric|adaptive|lod] [--loose-level 0] [--tight-level 0]"
       " [--pin-ring 1] [--spring-compliance 1e-4] [--bending-compliance 1e4] [--obstacles]"
-      " [--bending-rigidity 5e-6] [--stretch-limit 1.2]\n"
+      " [--bending-rigidity 5e-6] [--stretch-limit 1.2] [--implicit-rigidity]\n"
       "  [--self-collision on|off|both] [--threads 1]\n");
   std::exit(status);
 }
@@ -182,6 +186,8 @@ BenchOptions parseArguments(int argc, char** argv) {
       if (options.stretch_limit != 0.0 && !(options.stretch_limit > 1.0))
         usage(std::string("--stretch-limit needs a number > 1 (times the rest length) or 0 (off), got '") +
               text + "'");
+    } else if (flag == "--implicit-rigidity") {
+      options.implicit_rigidity = true;
     } else if (flag == "--normalized") {
       options.normalized = true;
     } else if (flag == "--self-collision") {
@@ -277,6 +283,7 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench, int threads, bo
   options.threads = threads;
   if (bench.bending_rigidity >= 0.0) options.bending_rigidity = bench.bending_rigidity;
   if (bench.stretch_limit >= 0.0) options.stretch_limit = bench.stretch_limit;
+  options.implicit_rigidity = bench.implicit_rigidity;
   const sbd_cloth::ClothMesh mesh = sbd_cloth::makeGridMesh(grid);
   const auto build_start = std::chrono::steady_clock::now();
   sbd_cloth::ClothSolver solver(mesh, options);
@@ -287,9 +294,12 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench, int threads, bo
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - build_start).count();
 
   std::vector<double> times, cpu_times;
+  long rigidity_iterations = 0;
   for (int s = 0; s < stepCount(bench); ++s) {
     const std::clock_t cpu_start = std::clock();
-    times.push_back(1e3 * solver.step(1.0 / bench.rate).step_time);
+    const sbd_cloth::StepMetrics& metrics = solver.step(1.0 / bench.rate);
+    times.push_back(1e3 * metrics.step_time);
+    rigidity_iterations += metrics.rigidity_iterations;
     cpu_times.push_back(1e3 * static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
   }
 
@@ -309,6 +319,8 @@ BenchResult runSbdHangingCloth(int n, const BenchOptions& bench, int threads, bo
   result.median_cpu_ms = median(std::move(cpu_times));
   result.final_metrics = solver.metrics();
   result.self_collision = self_collision;
+  result.rigidity_iterations_per_substep =
+      static_cast<double>(rigidity_iterations) / (static_cast<double>(stepCount(bench)) * bench.substeps);
   return result;
 }
 
@@ -364,7 +376,8 @@ void printResult(const BenchOptions& bench, const BenchResult& r) {
         "\"kinetic_energy\": %.6g, \"recoveries\": %d, \"normalized\": %s, \"hang\": \"%s\", \"bending\": "
         "\"%s\", \"bending_constraints\": %zu, \"loose_level\": %d, \"tight_level\": %d, \"build_ms\": "
         "%.3f, \"self_collision\": %s, \"self_contacts\": %d, \"threads\": %d, \"ns_per_vertex_substep\": "
-        "%.3f, \"cpu_ms_per_step\": %.4f}\n",
+        "%.3f, \"cpu_ms_per_step\": %.4f, \"implicit_rigidity\": %s, \"rigidity_iterations_per_substep\": "
+        "%.3f}\n",
         r.engine.c_str(), r.n, r.vertices, r.triangles, r.constraints, r.substeps, r.iterations, r.steps,
         bench.repeat, r.median_ms, r.min_ms, r.final_metrics.max_stretch, r.final_metrics.mean_stretch,
         r.final_metrics.max_green_strain, r.final_metrics.degenerate_triangles,
@@ -373,9 +386,10 @@ void printResult(const BenchOptions& bench, const BenchResult& r) {
         bench.one_corner ? "corner" : "corners",
         sbd ? sbd_cloth::bendingModelName(bench.bending.model)
             : (bench.bullet_bending >= 2 ? "bullet_ring_links" : "none"),
-        r.bending_constraints, r.levels.loose, r.levels.tight, r.build_ms, r.self_collision ? "true" : "false",
-        r.final_metrics.self_contacts, r.threads,
-        1e6 * r.median_ms / (static_cast<double>(r.vertices) * r.substeps), r.median_cpu_ms);
+        r.bending_constraints, r.levels.loose, r.levels.tight, r.build_ms,
+        r.self_collision ? "true" : "false", r.final_metrics.self_contacts, r.threads,
+        1e6 * r.median_ms / (static_cast<double>(r.vertices) * r.substeps), r.median_cpu_ms,
+        sbd && bench.implicit_rigidity ? "true" : "false", r.rigidity_iterations_per_substep);
   } else {
     const std::string levels = std::to_string(r.levels.loose) + "/" + std::to_string(r.levels.tight);
     const std::string engine = displayName(r);

@@ -58,6 +58,12 @@ solver:
   # "Stretch limit"). Far beyond cloth hanging under its own weight at every preset; raise it for a knit that a
   # grasp pulls further than 20 %. Default: 1.2. Live-tunable.
   stretch_limit: 1.2
+  # The bending rigidity where the substep is too long for its explicit step on this mesh (a fine mesh at few
+  # substeps: the node warns at start-up; 50 x 50 at 30 Hz or 100 x 100 at 60 Hz with 10 substeps): false applies
+  # it explicitly at a fraction of material/bending_rigidity (the cloth is softer); true solves it implicitly
+  # (conjugate gradients) at the full rigidity, for a few sparse products per substep instead of one (a
+  # 100 x 100 step 1.5 times as long). Within the range both are the same step. Default: false. Live-tunable.
+  implicit_rigidity: false
   # Solver threads (integer >= 0; 0 = all cores). Every count gives bit-identical results. Default: 1 (the
   # second core is the marker thread's and rviz's; on a loaded 2-core machine the second thread pays less than
   # they lose). 2 runs a 100 x 100 cloth at 60 Hz in real time where a core is free (real-time factor 1.000

@@ -24,6 +24,20 @@ constexpr std::size_t kRowsPerBlock = 64;
 #if SBD_CLOTH_SIMD
 /// A vertex's x, y, z and an unused fourth lane (0), in one AVX register on x86-64-v3 and v4.
 using Xyz = double __attribute__((vector_size(4 * sizeof(double))));
+
+/// A buffer of four doubles a vertex (x, y, z, 0) from a 32-byte boundary, as multiplyRows() reads them.
+double* alignedLanes(std::vector<double>* storage, std::size_t vertices) {
+  storage->resize(4 * vertices + 4);
+  double* lanes = storage->data();
+  return lanes + (32 - reinterpret_cast<std::uintptr_t>(lanes) % 32) % 32 / sizeof(double);
+}
+
+void setLanes(double* lanes, std::size_t v, const Vec3& value) {
+  lanes[4 * v] = value.x();
+  lanes[4 * v + 1] = value.y();
+  lanes[4 * v + 2] = value.z();
+  lanes[4 * v + 3] = 0.0;
+}
 #endif
 
 /// kx[v - first] = sum_e values[e] x[columns[e]] over row v's entries, for the rows [first, last) of a CSR
@@ -84,6 +98,8 @@ constexpr int kMaxStencil = RigidityElementRows::kMaxStencil;
 using HingeRows = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, kMaxHinges, 3>;
 
 constexpr std::uint32_t kNoTriangle = ~std::uint32_t{0};
+/// diagonal_entry_ of a vertex in no element (an empty row).
+constexpr std::uint32_t kNoEntry = ~std::uint32_t{0};
 
 /// An undirected edge's key: its smaller vertex index in the upper half.
 std::uint64_t edgeKey(VertexIndex a, VertexIndex b) {
@@ -358,8 +374,13 @@ BendingRigidity::BendingRigidity(std::shared_ptr<const RestShape> rest, const Me
     }
   }
   row_sums_.assign(n, 0.0);
+  diagonal_entry_.assign(n, kNoEntry);
   for (std::size_t v = 0; v < n; ++v) {
-    for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) row_sums_[v] += std::abs(matrix_values_[e]);
+    for (std::uint32_t e = matrix_offsets_[v]; e < matrix_offsets_[v + 1]; ++e) {
+      row_sums_[v] += std::abs(matrix_values_[e]);
+      if (static_cast<std::size_t>(matrix_columns_[e]) == v)
+        diagonal_entry_[v] = e;  // every row has its own vertex's column
+    }
   }
 }
 
@@ -499,19 +520,14 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
     // x_start as four doubles a vertex from a 32-byte boundary, copied in the same parallel region as the
     // products, as its first phase: serial, the copy and the moves were 2 % of the 100 x 100 step, against
     // the product's 15 %, and on two threads the second waited for it.
-    start_lanes_.resize(4 * rows + 4);
-    lanes = start_lanes_.data();
-    lanes += (32 - reinterpret_cast<std::uintptr_t>(lanes) % 32) % 32 / sizeof(double);
+    lanes = alignedLanes(&start_lanes_, rows);
     x4 = lanes;
-#endif
     auto copyLanes = [lanes, x_start](std::size_t first, std::size_t last) {
-      for (std::size_t v = first; v < last; ++v) {
-        lanes[4 * v] = x_start[v].x();
-        lanes[4 * v + 1] = x_start[v].y();
-        lanes[4 * v + 2] = x_start[v].z();
-        lanes[4 * v + 3] = 0.0;
-      }
+      for (std::size_t v = first; v < last; ++v) setLanes(lanes, v, x_start[v]);
     };
+#else
+    auto copyLanes = [](std::size_t, std::size_t) {};
+#endif
     const std::uint32_t* offsets = matrix_offsets_.data();
     const double* values = matrix_values_.data();
     const VertexIndex* columns = matrix_columns_.data();
@@ -585,6 +601,188 @@ void BendingRigidity::solve(double rigidity, double h, Vec3* x, const Vec3* x_st
       }
     }
   }
+}
+
+// Conjugate gradients on the free vertices' rows of (M + h^2 G K) d = -h^2 G K x, with the held vertices' d
+// at 0 (their positions are given). Each product K p is one pass of multiplyRows() over all rows (the held
+// rows' K p go into K d, from which their reaction is taken at the end); everything per vertex is computed in
+// fixed chunks of kRowsPerChunk rows, and the dot products are summed per chunk and then in chunk order.
+int BendingRigidity::solveImplicit(double rigidity, double h, Vec3* x, const double* w, Vec3* held_impulse,
+                                   RigidityWarmStart* warm, const ParallelChunks* parallel) const {
+  const std::size_t n = matrix_offsets_.size() - 1;
+  const double h2g = h * h * rigidity;
+  ImplicitScratch& s = implicit_;
+  s.residual.resize(n);
+  s.preconditioned.resize(n);
+  s.a_times_p.resize(n);
+  s.k_times_p.resize(n);
+  const std::size_t chunks = (n + kRowsPerChunk - 1) / kRowsPerChunk;
+  s.partial_a.resize(chunks);
+  s.partial_b.resize(chunks);
+  // The warm start: the last substep's move, scaled to this substep (d ~ h^2 at a given force).
+  if (warm->h <= 0.0 || warm->move.size() != n) {
+    warm->move.assign(n, Vec3::Zero());
+    warm->matrix_times_move.assign(n, Vec3::Zero());
+  } else if (warm->h != h) {
+    const double scale = (h * h) / (warm->h * warm->h);
+    for (std::size_t v = 0; v < n; ++v) {
+      warm->move[v] *= scale;
+      warm->matrix_times_move[v] *= scale;
+    }
+  }
+  warm->h = h;
+  Vec3* d = warm->move.data();
+  Vec3* kd = warm->matrix_times_move.data();
+  const std::uint32_t* offsets = matrix_offsets_.data();
+  const double* values = matrix_values_.data();
+  const VertexIndex* columns = matrix_columns_.data();
+  const std::uint32_t* diagonal_entry = diagonal_entry_.data();
+  auto diagonal = [&](std::size_t v) {
+    return diagonal_entry[v] == kNoEntry ? 0.0 : values[diagonal_entry[v]];
+  };
+  // Per free vertex its mass and the inverse of the preconditioner's entry, computed once a solve: the
+  // iterations then multiply instead of dividing.
+  s.mass.resize(n);
+  s.inverse_preconditioner.resize(n);
+  double* mass = s.mass.data();
+  double* inverse_preconditioner = s.inverse_preconditioner.data();
+
+  // The product's input: with SIMD as lanes (the start positions first, then p), without as Vec3s.
+  const Vec3* input3 = nullptr;
+  double* input4 = nullptr;
+#if SBD_CLOTH_SIMD
+  input4 = alignedLanes(&s.p_lanes, n);
+#else
+  s.p.resize(n);
+#endif
+  auto run = [&](auto&& body) {
+    auto chunk_body = [&](std::size_t chunk, std::size_t begin, std::size_t end) { body(chunk, begin, end); };
+    if (parallel) {
+      parallel->forChunks(n, kRowsPerChunk, chunk_body);
+    } else {
+      for (std::size_t chunk = 0; chunk < chunks; ++chunk)
+        chunk_body(chunk, chunk * kRowsPerChunk, std::min(n, (chunk + 1) * kRowsPerChunk));
+    }
+  };
+  auto sum = [&](const std::vector<double>& partial) {
+    double total = 0.0;
+    for (std::size_t chunk = 0; chunk < chunks; ++chunk) total += partial[chunk];
+    return total;
+  };
+  // K y for the rows [begin, end) into out, a block of rows at a time.
+  auto multiply = [&](std::size_t begin, std::size_t end, Vec3* out) {
+    for (std::size_t block = begin; block < end; block += kRowsPerBlock)
+      multiplyRows(offsets, values, columns, input3, input4, block, std::min(end, block + kRowsPerBlock),
+                   out + block);
+  };
+
+  // K x (the right-hand side), from the positions as lanes.
+#if SBD_CLOTH_SIMD
+  run([&](std::size_t, std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) setLanes(input4, v, x[v]);
+  });
+#else
+  input3 = x;
+#endif
+  Vec3* kx = s.k_times_p.data();
+  Vec3* r = s.residual.data();
+  Vec3* z = s.preconditioned.data();
+  run([&](std::size_t chunk, std::size_t begin, std::size_t end) {
+    multiply(begin, end, kx);
+    double rz = 0.0, bz = 0.0;
+    for (std::size_t v = begin; v < end; ++v) {
+      if (w[v] == 0.0) {
+        r[v].setZero();
+        z[v].setZero();
+        continue;
+      }
+      const Vec3 b = -h2g * kx[v];
+      mass[v] = 1.0 / w[v];
+      const double inverse_p = 1.0 / (mass[v] + h2g * diagonal(v));
+      inverse_preconditioner[v] = inverse_p;
+      r[v] = b - (mass[v] * d[v] + h2g * kd[v]);
+      z[v] = inverse_p * r[v];
+      rz += r[v].dot(z[v]);
+      bz += inverse_p * b.squaredNorm();
+    }
+    s.partial_a[chunk] = rz;
+    s.partial_b[chunk] = bz;
+  });
+  double rz = sum(s.partial_a);
+  const double bz = sum(s.partial_b);
+  // K (x + d) of the held rows, for their reaction: K x now (before the first iteration's K p overwrites kx,
+  // which shares its buffer), K d after the iterations.
+  for (std::size_t v = 0; v < n; ++v)
+    if (w[v] == 0.0) held_impulse[v] += -h2g * kx[v];
+  const double threshold = kImplicitTolerance * kImplicitTolerance * std::max(bz, rz);
+
+  // p = z, as the product's input.
+  Vec3* p = nullptr;
+#if SBD_CLOTH_SIMD
+  auto setP = [&](std::size_t v, const Vec3& value) { setLanes(input4, v, value); };
+  auto getP = [&](std::size_t v) { return Vec3(input4[4 * v], input4[4 * v + 1], input4[4 * v + 2]); };
+#else
+  p = s.p.data();
+  input3 = p;
+  auto setP = [&](std::size_t v, const Vec3& value) { p[v] = value; };
+  auto getP = [&](std::size_t v) { return p[v]; };
+#endif
+  (void)p;
+  run([&](std::size_t, std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) setP(v, z[v]);
+  });
+  Vec3* ap = s.a_times_p.data();
+  Vec3* kp = s.k_times_p.data();
+  int iterations = 0;
+  // At least one iteration: a cloth at rest, whose warm start already meets the tolerance, then still
+  // converges on the exact statics over the substeps (each iteration lowers the energy norm of the error
+  // unless the residual is zero), instead of keeping whatever residual under the tolerance it arrived with.
+  while ((iterations == 0 || rz > threshold) && iterations < kImplicitMaxIterations) {
+    run([&](std::size_t chunk, std::size_t begin, std::size_t end) {
+      multiply(begin, end, kp);
+      double pap = 0.0;
+      for (std::size_t v = begin; v < end; ++v) {
+        if (w[v] == 0.0) continue;
+        const Vec3 pv = getP(v);
+        ap[v] = mass[v] * pv + h2g * kp[v];
+        pap += pv.dot(ap[v]);
+      }
+      s.partial_a[chunk] = pap;
+    });
+    const double pap = sum(s.partial_a);
+    if (!(pap > 0.0)) break;  // p = 0 or lost to rounding: nothing left to do
+    const double alpha = rz / pap;
+    run([&](std::size_t chunk, std::size_t begin, std::size_t end) {
+      double rz_next = 0.0;
+      for (std::size_t v = begin; v < end; ++v) {
+        kd[v] += alpha * kp[v];  // on the held rows too: their reaction
+        if (w[v] == 0.0) continue;
+        d[v] += alpha * getP(v);
+        r[v] -= alpha * ap[v];
+        z[v] = inverse_preconditioner[v] * r[v];
+        rz_next += r[v].dot(z[v]);
+      }
+      s.partial_a[chunk] = rz_next;
+    });
+    const double rz_next = sum(s.partial_a);
+    const double beta = rz_next / rz;
+    rz = rz_next;
+    ++iterations;
+    if (rz <= threshold) break;
+    run([&](std::size_t, std::size_t begin, std::size_t end) {
+      for (std::size_t v = begin; v < end; ++v) {
+        if (w[v] != 0.0) setP(v, z[v] + beta * getP(v));
+      }
+    });
+  }
+  for (std::size_t v = 0; v < n; ++v) {
+    if (w[v] == 0.0) {
+      held_impulse[v] += -h2g * kd[v];
+    } else {
+      x[v] += d[v];
+    }
+  }
+  return iterations;
 }
 
 double BendingRigidity::energy(const std::vector<Vec3>& x, double rigidity) const {

@@ -139,7 +139,7 @@ void checkStepLength(double dt, const char* caller) {
 
 double ClothSolver::bendingRigidityRatio(double dt) const {
   checkStepLength(dt, "ClothSolver::bendingRigidityRatio");
-  if (!(options_.bending_rigidity > 0.0) || options_.iterations > 1) return 0.0;
+  if (!(options_.bending_rigidity > 0.0) || options_.iterations > 1 || options_.implicit_rigidity) return 0.0;
   return bendingRigidity().numericalRatio(options_.bending_rigidity, dt / options_.substeps,
                                           state_.inverse_masses);
 }
@@ -198,6 +198,7 @@ const StepMetrics& ClothSolver::step(double dt) {
   const auto start = std::chrono::steady_clock::now();
   const int substeps = options_.substeps;
   const double h = dt / substeps;
+  const long rigidity_iterations_before = rigidity_->implicitIterations();
   self_collision_->beginStep(state_, options_, dt, selfCollisionThickness());
   for (int s = 0; s < substeps; ++s) substep(h, s);
   for (KinematicGroup& group : groups_) group.start_pose = group.target_pose;
@@ -218,6 +219,7 @@ const StepMetrics& ClothSolver::step(double dt) {
       }
     }
     std::fill(state_.held_impulse.begin(), state_.held_impulse.end(), Vec3::Zero());
+    rigidity_->forgetWarmStart();  // it may hold the step's non-finite moves
   } else {
     // Average constraint force over the step (impulse / (n h^2)) plus the held vertex's own weight.
     const double to_force = 1.0 / (substeps * h * h);
@@ -231,6 +233,8 @@ const StepMetrics& ClothSolver::step(double dt) {
   time_ += dt;
   metrics_calculator_->compute(state_.positions, state_.velocities, masses_, &metrics_, parallel_.get());
   metrics_.self_contacts = self_collision_->contacts();
+  metrics_.rigidity_iterations =
+      static_cast<int>(rigidity_->implicitIterations() - rigidity_iterations_before);
   metrics_.self_collision_time = self_collision_->time();
   metrics_.step_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return metrics_;
@@ -571,6 +575,7 @@ void ClothSolver::setPositions(const std::vector<Vec3>& positions) {
   state_.previous_positions = positions;
   good_positions_ = positions;
   std::fill(state_.velocities.begin(), state_.velocities.end(), Vec3::Zero());
+  rigidity_->forgetWarmStart();
 }
 
 void ClothSolver::setObstacles(const std::vector<Obstacle>& obstacles) { obstacleContacts().set(obstacles); }

@@ -263,9 +263,27 @@ void BendingRigidityStage::beginSubstep(const SolverState&, const SubstepContext
   resetLambda(&lambda_, 3 * rigidity_->rows(), context);
 }
 
+double BendingRigidityStage::explicitRatio(const SolverState& state, double rigidity, double h) {
+  if (h != ratio_h_ || rigidity != ratio_rigidity_) {
+    ratio_ = rigidity_->numericalRatio(rigidity, h, state.inverse_masses);
+    ratio_h_ = h;
+    ratio_rigidity_ = rigidity;
+  }
+  return ratio_;
+}
+
 void BendingRigidityStage::solve(SolverState& state, const SubstepContext& context) {
   const double rigidity = context.options->bending_rigidity;
   if (!(rigidity > 0.0)) return;
+  // Beyond the explicit step's exact range, the implicit step where asked for (options.implicit_rigidity).
+  if (!context.accumulate_lambda && context.options->implicit_rigidity &&
+      explicitRatio(state, rigidity, context.h) > 1.0) {
+    implicit_iterations_ +=
+        rigidity_->solveImplicit(rigidity, context.h, state.positions.data(), state.inverse_masses.data(),
+                                 state.held_impulse.data(), &warm_start_, context.parallel);
+    return;
+  }
+  warm_start_.clear();  // the explicit step moved the cloth: the last implicit move is no guess for the next
   rigidity_->solve(rigidity, context.h, state.positions.data(), state.previous_positions.data(),
                    state.inverse_masses.data(),
                    context.accumulate_lambda ? lambda_.data() : nullptr, state.held_impulse.data(),

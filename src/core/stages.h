@@ -93,12 +93,27 @@ class BendingRigidityStage : public ConstraintStage {
   std::size_t constraintCount() const override { return rigidity_->rows(); }
   void beginSubstep(const SolverState& state, const SubstepContext& context) override;
   void solve(SolverState& state, const SubstepContext& context) override;
-  void heldChanged(VertexIndex v, bool held) override { rigidity_->setHeld(v, held); }
+  void heldChanged(VertexIndex v, bool held) override {
+    rigidity_->setHeld(v, held);
+    warm_start_.clear();  // K changed, and the held vertex's move must be 0
+    ratio_h_ = 0.0;
+  }
   const BendingRigidity& rigidity() const { return *rigidity_; }
+  /// After the positions were replaced (ClothSolver::setPositions()): the implicit step starts afresh, as it
+  /// does in a new solver.
+  void forgetWarmStart() { warm_start_.clear(); }
+  /// Conjugate-gradient iterations of the implicit step (options.implicit_rigidity) since construction.
+  long implicitIterations() const { return implicit_iterations_; }
 
  private:
+  /// numericalRatio() at the substep, kept until the substep, the rigidity or a hold changes.
+  double explicitRatio(const SolverState& state, double rigidity, double h);
+
   std::unique_ptr<BendingRigidity> rigidity_;
   std::vector<double> lambda_;  // three per row (the vector constraints' components), iterations > 1
+  RigidityWarmStart warm_start_;
+  long implicit_iterations_ = 0;
+  double ratio_ = 0.0, ratio_h_ = 0.0, ratio_rigidity_ = 0.0;
 };
 
 /// The fold stops (fold_stops.h): a triangle folded past 90 degrees over all its neighbours gets its least

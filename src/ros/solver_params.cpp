@@ -21,6 +21,7 @@ constexpr std::pair<const char*, const char*> kOptionKeys[] = {
     {"iterations", "solver/iterations"},
     {"max_speed", "solver/max_speed"},
     {"stretch_limit", "solver/stretch_limit"},
+    {"implicit_rigidity", "solver/implicit_rigidity"},
     {"threads", "solver/threads"},
     {"gravity", "solver/gravity"},
     {"areal_density", "material/areal_density"},
@@ -279,6 +280,8 @@ SolverOptions loadSolverOptions(const ros::NodeHandle& nh) {
   o.stretch_limit =
       readDouble(nh, "solver/stretch_limit", o.stretch_limit, "(> 1, times the rest length, or 0 = off)");
   o.threads = readInt(nh, "solver/threads", o.threads, "(solver threads, >= 0; 0 = all cores)");
+  o.implicit_rigidity = readBool(nh, "solver/implicit_rigidity", o.implicit_rigidity,
+                                 "(the bending rigidity solved implicitly beyond the explicit step's range)");
   const std::vector<double> gravity = readDoubleList(
       nh, "solver/gravity", 3, {o.gravity.x(), o.gravity.y(), o.gravity.z()}, "[x, y, z] in m/s^2");
   o.gravity = Vec3(gravity[0], gravity[1], gravity[2]);
@@ -399,7 +402,8 @@ std::string describeSolverOptions(const SolverOptions& o) {
       << (o.threads == 0 ? " (all cores)" : "") << " thread(s), gravity " << formatVec(o.gravity)
       << " m/s^2, areal density " << o.areal_density << " kg/m^2, stretch / shear compliance "
       << o.stretch_compliance << " / " << o.shear_compliance << " m/N, bending rigidity "
-      << o.bending_rigidity << " N m, damping strain " << o.strain_damping << " s, deformation "
+      << o.bending_rigidity << " N m (" << (o.implicit_rigidity ? "implicit" : "explicit")
+      << " beyond the explicit step's range), damping strain " << o.strain_damping << " s, deformation "
       << o.deformation_damping << " 1/s, air drag " << o.air_drag << " 1/s, stretch limit ";
   if (o.stretch_limit > 0.0)
     out << o.stretch_limit << " x rest length";

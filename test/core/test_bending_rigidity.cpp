@@ -309,9 +309,10 @@ struct SettledStrip {
   double drop;         ///< of the tip row below the clamp, m
   double ratio;        ///< ClothSolver::bendingRigidityRatio(1/60 s) with the clamp held
   int exact_substeps;  ///< ClothSolver::substepsForExactRigidity(1/60 s)
+  long rigidity_iterations = 0;  ///< of the implicit step, over the run
 };
 
-SettledStrip settleClampedStrip(int n, int substeps) {
+SettledStrip settleClampedStrip(int n, int substeps, bool implicit = false) {
   const double rigidity = 5e-6, density = 0.12;
   const double length = 2.0 * bendingLength(rigidity, density, 9.81);
   GridSpec grid;
@@ -324,12 +325,14 @@ SettledStrip settleClampedStrip(int n, int substeps) {
   const double omega = 3.516 * std::sqrt(rigidity / (density * std::pow(length, 4)));
   options.air_drag = 2.0 * omega;
   options.substeps = substeps;
+  options.implicit_rigidity = implicit;
   ClothSolver solver(strip, options);
   for (int j = 0; j < grid.ny; ++j) {
     for (int i = 0; i < 3; ++i) solver.pin(j * grid.nx + i);
   }
   SettledStrip settled{0.0, solver.bendingRigidityRatio(1.0 / 60), solver.substepsForExactRigidity(1.0 / 60)};
-  for (int s = 0; s < static_cast<int>(12.0 / omega * 60); ++s) solver.step(1.0 / 60);
+  for (int s = 0; s < static_cast<int>(12.0 / omega * 60); ++s)
+    settled.rigidity_iterations += solver.step(1.0 / 60).rigidity_iterations;
   for (int j = 0; j < grid.ny; ++j)
     settled.drop -= solver.positions()[j * grid.nx + grid.nx - 1].z() / grid.ny;
   return settled;
@@ -382,6 +385,26 @@ TEST(BendingRigidity, TheRatioNamesTheSubstepsThatGiveTheFullRigidity) {
   EXPECT_GT(soft.drop, 1.1 * exact.drop) << "with " << few << " substeps (ratio " << soft.ratio << ")";
   EXPECT_LT(std::abs(settleClampedStrip(n, named).drop / elastica - 1.0), 0.05)
       << "with " << named << " substeps";
+}
+
+// The implicit step (SolverOptions::implicit_rigidity) gives the full rigidity where the explicit one is far
+// out of its range: with a sixth of the substeps the range needs (ratio 31), the strip settles where the
+// explicit step settles with all of them (0.3 % apart, measured), not 1.56 times as low; and it leaves the
+// exact range to the explicit step (no iteration, the same bits).
+TEST(BendingRigidity, TheImplicitStepGivesTheFullRigidityBeyondTheExplicitRange) {
+  const int n = 8;
+  const SettledStrip exact = settleClampedStrip(n, 4 * n * n);
+  const int few = 4 * n * n / 6;
+  const SettledStrip implicit = settleClampedStrip(n, few, true);
+  EXPECT_EQ(implicit.ratio, 0.0);  // no bound: the implicit step applies all of G
+  EXPECT_EQ(implicit.exact_substeps, few);
+  EXPECT_GT(implicit.rigidity_iterations, 0);
+  EXPECT_NEAR(implicit.drop / exact.drop, 1.0, 0.01) << "with " << few << " substeps";
+  const SettledStrip explicit_few = settleClampedStrip(n, few);
+  EXPECT_GT(explicit_few.drop, 1.4 * exact.drop);
+  const SettledStrip implicit_in_range = settleClampedStrip(n, 4 * n * n, true);
+  EXPECT_EQ(implicit_in_range.rigidity_iterations, 0);
+  EXPECT_EQ(implicit_in_range.drop, exact.drop);
 }
 
 TEST(BendingRigidity, TheRatioIsZeroWithoutRigidityOrWithIterationsAndRefusesABadStep) {

@@ -575,6 +575,41 @@ TEST(ClothSolver, EveryThreadCountGivesBitIdenticalStates) {
   EXPECT_EQ(options.validate(), "threads must be >= 0 (0 = all cores), got -1");
 }
 
+// The implicit rigidity (SolverOptions::implicit_rigidity; two substeps are far too few for the explicit step
+// on this mesh) sums its conjugate gradients' dot products in fixed chunks: 1, 2 and 3 threads give the same
+// bits, across holds that change the matrix and drop the warm start.
+TEST(ClothSolver, TheImplicitRigidityGivesTheSameBitsOnEveryThreadCount) {
+  auto simulate = [](int threads) {
+    const int n = 48;  // 2304 vertices: three chunks of the solve's rows
+    SolverOptions options;
+    options.threads = threads;
+    options.substeps = 2;
+    options.implicit_rigidity = true;
+    options.self_collision.enabled = false;
+    ClothSolver solver(hangingGrid(n), options);
+    solver.pin(0);
+    const GroupId group = solver.addKinematicGroup({n - 1}, Isometry3::Identity());
+    long iterations = 0;
+    for (int s = 0; s < 40; ++s) {
+      if (s == 13) solver.pin(n * (n - 1));
+      if (s == 26) solver.unpin(n * (n - 1));
+      solver.setGroupTarget(group, Isometry3(Eigen::Translation3d(0.0, 0.3 * s / 40.0, -0.2 * s / 40.0)));
+      iterations += solver.step(kStep).rigidity_iterations;
+    }
+    EXPECT_FALSE(solver.metrics().recovered);
+    EXPECT_GT(iterations, 40 * options.substeps);  // the implicit step ran, more than once a substep
+    return std::make_pair(solver.positions(), solver.groupForce(group));
+  };
+  const auto one = simulate(1);
+  for (const int threads : {2, 3}) {
+    const auto other = simulate(threads);
+    ASSERT_EQ(one.first.size(), other.first.size());
+    EXPECT_EQ(std::memcmp(one.first.data(), other.first.data(), one.first.size() * sizeof(Vec3)), 0)
+        << threads << " threads";
+    EXPECT_EQ(std::memcmp(one.second.data(), other.second.data(), sizeof(Vec3)), 0);
+  }
+}
+
 // The stages whose tests run on the threads only when there are several (the fold stops' first test, the
 // stretch limit's edge tests and the sweep that then visits only the vertices that can move; the rigidity's
 // lane copy) must give the bits of their one-thread loops. A flat cloth falling from a corner folds at the

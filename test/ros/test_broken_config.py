@@ -218,6 +218,11 @@ class BrokenConfigTest(unittest.TestCase):
                                                           "expected true or false (self-collision on or off), got "
                                                           "the string 'yes'")
 
+    def test_implicit_rigidity_not_a_bool(self):
+        self.run_refused('broken_implicit_rigidity', '/broken_implicit_rigidity/solver/implicit_rigidity: expected '
+                                                     "true or false (the bending rigidity solved implicitly beyond "
+                                                     "the explicit step's range), got the integer 1")
+
     def test_self_collision_negative_thickness(self):
         self.run_refused('broken_self_collision_thickness', '/broken_self_collision_thickness/self_collision/'
                                                             'thickness: expected >= 0 m (0 = automatic), got -0.01')

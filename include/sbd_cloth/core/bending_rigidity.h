@@ -60,6 +60,15 @@ struct RigidityElementRows {
   std::array<double, kMaxHinges * kMaxStencil> coefficient;  ///< 1/m^2
 };
 
+/// The implicit rigidity step's state between substeps (BendingRigidity::solveImplicit()): the last
+/// substep's move d of every vertex and K d, its warm start. Empty (h = 0) at first, and after the holds, the
+/// positions or the matrix changed.
+struct RigidityWarmStart {
+  std::vector<Vec3> move, matrix_times_move;
+  double h = 0.0;  ///< the substep of `move`, s; 0: no warm start
+  void clear() { h = 0.0; }
+};
+
 class BendingRigidity {
  public:
   /// One element per triangle of the rest mesh (skipped where its relations are singular: a degenerate
@@ -87,6 +96,20 @@ class BendingRigidity {
   /// serial.
   void solve(double rigidity, double h, Vec3* x, const Vec3* x_start, const double* inverse_masses, double* lambda,
              Vec3* held_impulse, const ParallelChunks* parallel = nullptr) const;
+
+  /// The same rigidity G as solve() with lambda null, taken implicitly (backward Euler on the rigidity
+  /// alone), for substeps too long for the explicit step (numericalRatio() > 1): the move d of the free
+  /// vertices solves (M + h^2 G K) d = -h^2 G K x, i.e. the elastic force is taken at the positions it moves
+  /// them to, which is stable at every h and settles where -G K x balances the other forces, as the explicit
+  /// step does in its exact range. Conjugate gradients (Hestenes and Stiefel 1952) with the diagonal as
+  /// preconditioner, from the last substep's d (`warm`), until the residual's preconditioned norm is
+  /// kImplicitTolerance of the right-hand side's (at least one iteration, at most kImplicitMaxIterations).
+  /// Adds the holders' reaction at the moved positions to held_impulse. Every reduction is summed in fixed
+  /// chunks in chunk order, so every thread count gives the same bits. Returns the iterations taken.
+  int solveImplicit(double rigidity, double h, Vec3* x, const double* inverse_masses, Vec3* held_impulse,
+                    RigidityWarmStart* warm, const ParallelChunks* parallel = nullptr) const;
+  static constexpr double kImplicitTolerance = 1e-2;
+  static constexpr int kImplicitMaxIterations = 100;
 
   /// Keeps every element's rows (108 coefficients per interior triangle: 107 MB at 250 x 250), which the
   /// iterated solve (a non-null `lambda`) needs; the one-iteration solve needs only the assembled matrix.
@@ -133,9 +156,19 @@ class BendingRigidity {
   std::vector<VertexIndex> matrix_columns_;
   std::vector<double> matrix_values_;
   std::vector<double> row_sums_;  // sum_j |K_ij| per vertex: the explicit sweep's stability bound
+  std::vector<std::uint32_t>
+      diagonal_entry_;  // per vertex: the CSR entry of K_vv (the implicit step's preconditioner)
   // The explicit sweep's copy of x_start, four doubles a vertex from a 32-byte boundary (x, y, z, 0), so that
   // the product loads each vertex in one instruction: scratch of solve(), which one thread calls at a time.
   mutable std::vector<double> start_lanes_;
+  // solveImplicit()'s scratch: per vertex the residual, the preconditioned residual, A p and K p (K x at
+  // first), the mass and the preconditioner's inverse, the search direction p (as lanes in the layout of
+  // start_lanes_ with SIMD, in `p` without), and per chunk the partial sums of the reductions.
+  struct ImplicitScratch {
+    std::vector<Vec3> residual, preconditioned, a_times_p, k_times_p, p;
+    std::vector<double> mass, inverse_preconditioner, p_lanes, partial_a, partial_b;
+  };
+  mutable ImplicitScratch implicit_;
 
   /// Fits element e's rows on the rest mesh: false where they are singular.
   bool fitElement(std::size_t e, RigidityElementRows* rows) const;

@@ -133,9 +133,9 @@ class ClothSolver {
   /// one-iteration rigidity step (BendingRigidity::numericalRatio at the substep dt / options().substeps,
   /// over the free vertices). <= 1: every vertex gets the rigidity G exactly; above, the vertices that bend
   /// most get down to G / ratio (the step's stability bound; docs/algorithm.md "Bending rigidity"), a bending
-  /// length down to c / ratio^(1/3). 0 while the rigidity is 0 or iterations > 1 (the iterated solve has no
-  /// such bound). r grows as (dt / substeps)^2 / l^4 (l the cell size): a fine mesh needs more substeps.
-  /// \throw std::invalid_argument if dt is not a positive finite number.
+  /// length down to c / ratio^(1/3). 0 while the rigidity is 0, iterations > 1 or options().implicit_rigidity
+  /// (those solves have no such bound). r grows as (dt / substeps)^2 / l^4 (l the cell size): a fine mesh
+  /// needs more substeps. \throw std::invalid_argument if dt is not a positive finite number.
   double bendingRigidityRatio(double dt) const;
   /// The fewest substeps per step of dt seconds for which bendingRigidityRatio(dt) <= 1 with the other
   /// options as they are (options().substeps when it already is). \throw std::invalid_argument if dt is not a
@@ -218,7 +218,7 @@ class ClothSolver {
   const SpringNetwork* springs_ = nullptr;              // the spring stage's network, if any
   ObstacleContactStage* contacts_ = nullptr;            // always present
   SelfCollisionStage* self_collision_ = nullptr;        // always present (idle while disabled)
-  const BendingRigidityStage* rigidity_ = nullptr;      // always present (idle while the rigidity is 0)
+  BendingRigidityStage* rigidity_ = nullptr;            // always present (idle while the rigidity is 0)
   ObstacleContacts& obstacleContacts();
   const ObstacleContacts& obstacleContacts() const;
 

@@ -19,6 +19,9 @@ struct StepMetrics {
   int degenerate_triangles = 0;   ///< triangles with area < 10% of rest, or flipped against all neighbours
   double kinetic_energy = 0.0;    ///< J
   int self_contacts = 0;          ///< self-collision contacts active in the last substep of the last step
+  /// Conjugate-gradient iterations of the implicit rigidity step over the last step (all its substeps;
+  /// SolverOptions::implicit_rigidity beyond the explicit step's range), 0 where the explicit step ran.
+  int rigidity_iterations = 0;
   double step_time = 0.0;         ///< wall-clock time of the last step(), s
   /// Wall-clock time of the last step() spent in self-collision (its broad phase and contacts), s; 0 while it
   /// is disabled. Tells a slow step's cause: a cloth folded onto itself costs several times the cloth alone.

@@ -98,6 +98,14 @@ struct SolverOptions {
   /// bending length): curvature elements of bending_rigidity.h, alongside the bending model's springs, with
   /// the same bending at every resolution. 0 disables them.
   double bending_rigidity = 5e-6;
+  /// How the rigidity is applied when the substep is too long for its explicit step on this mesh
+  /// (ClothSolver::bendingRigidityRatio() > 1: a fine mesh at few substeps). false: explicitly, each vertex's
+  /// move divided by its ratio r_v, which keeps the step stable but gives that vertex G / r_v (the cloth is
+  /// softer than bending_rigidity says). true: implicitly (BendingRigidity::solveImplicit(): backward Euler
+  /// by conjugate gradients, a few sparse products per substep instead of one), which gives the full G at
+  /// every substep count. In the exact range both are the explicit step. Only with iterations = 1 (more
+  /// iterations solve the rigidity's elements by XPBD). Live.
+  bool implicit_rigidity = false;
   /// Stretch constraints on |f_i| - 1 instead of S_ii - 1 (SBD's normalised variant).
   bool normalize_stretch = false;
   /// Shear constraint on the cosine between the deformed material axes instead of S_12 (decouples shear
