@@ -44,17 +44,12 @@ SolverOptions presetOptions(const MaterialPreset& material) {
   return options;
 }
 
-/// Substeps that keep the rigidity in its exact range (BendingRigidity::numericalRatio <= 1) for the solver's
-/// current holds, at least `minimum`. Within that range the settled shape does not depend on the substep (the
-/// rigidity's force is taken at the substep's start positions), so a margin below 1 buys no accuracy.
+/// Substeps that keep the rigidity in its exact range (ClothSolver::substepsForExactRigidity: the explicit
+/// step's ratio <= 1) for the solver's current holds, at least `minimum`. Within that range the settled shape
+/// does not depend on the substep (the rigidity's force is taken at the substep's start positions), so a
+/// margin below 1 buys no accuracy.
 int rigiditySubsteps(const ClothSolver& solver, double dt, int minimum) {
-  std::vector<double> w(solver.masses().size());
-  for (std::size_t v = 0; v < w.size(); ++v) {
-    const bool held = solver.isPinned(static_cast<VertexIndex>(v)) || solver.masses()[v] <= 0.0;
-    w[v] = held ? 0.0 : 1.0 / solver.masses()[v];
-  }
-  const double ratio = solver.bendingRigidity().numericalRatio(solver.options().bending_rigidity, dt, w);
-  return std::max(minimum, static_cast<int>(std::ceil(std::sqrt(ratio))));
+  return std::max(minimum, solver.substepsForExactRigidity(dt));
 }
 
 /// Substeps that keep the membrane at its stated stiffness. With one iteration and lambda reset every substep,
