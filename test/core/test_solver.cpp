@@ -534,31 +534,48 @@ TEST(ClothSolver, SameInputsGiveBitIdenticalStates) {
 
 // The colours and per-vertex loops are split into chunks of a fixed size and the damping sums are added chunk
 // by chunk in order: 1, 2 and 3 threads give the same bits, with pins, a moving grasp (tight springs added
-// and removed, the spring colouring rebuilt), obstacles, damping and several iterations.
+// and removed, the spring colouring rebuilt), obstacles, damping and several iterations; and with the
+// implicit rigidity (two substeps are far too few for the explicit step on this mesh), whose conjugate
+// gradients sum their dot products in fixed chunks, across holds that change its matrix.
 TEST(ClothSolver, EveryThreadCountGivesBitIdenticalStates) {
-  for (const int iterations : {1, 2}) {
-    auto simulate = [iterations](int threads) {
+  struct Run {
+    int iterations;
+    bool implicit_rigidity;
+  };
+  for (const Run run : {Run{1, false}, Run{2, false}, Run{1, true}}) {
+    const int iterations = run.iterations;
+    auto simulate = [iterations, run](int threads) {
       const int n = 48;  // 2304 vertices: two vertex chunks, several batch chunks per colour
       SolverOptions options;
       options.threads = threads;
       options.iterations = iterations;
       options.strain_damping = iterations > 1 ? 0.01 : 0.0;
-      // Self-collision (the default) in the one-iteration run only: the stage is part of what must be
-      // identical for every thread count, and the draped cloth's contacts make it most of this test's time.
-      options.self_collision.enabled = iterations == 1;
+      // Self-collision (the default) in the first run only: the stage is part of what must be identical for
+      // every thread count, and the draped cloth's contacts make it most of this test's time.
+      options.self_collision.enabled = iterations == 1 && !run.implicit_rigidity;
+      if (run.implicit_rigidity) {
+        options.implicit_rigidity = true;
+        options.substeps = 2;
+      }
       ClothSolver solver(hangingGrid(n), options);
       EXPECT_EQ(solver.threadCount(), threads);
       solver.pin(0);
       const GroupId group = solver.addKinematicGroup({n - 1}, Isometry3::Identity());
       solver.setObstacles(
           {Obstacle::sphere(Vec3(0.5, 0.2, 1.2), 0.2), Obstacle::plane(Vec3(0, 0, 0.9), Vec3::UnitZ())});
+      long rigidity_iterations = 0;
       for (int s = 0; s < 40; ++s) {
         if (s == 13) solver.pin(n * (n - 1));
         if (s == 26) solver.unpin(n * (n - 1));
         solver.setGroupTarget(group, Isometry3(Eigen::Translation3d(0.0, 0.3 * s / 40.0, -0.2 * s / 40.0)));
-        solver.step(kStep);
+        rigidity_iterations += solver.step(kStep).rigidity_iterations;
       }
       EXPECT_FALSE(solver.metrics().recovered);
+      // The implicit step ran, more than once a substep; the explicit one otherwise.
+      if (run.implicit_rigidity)
+        EXPECT_GT(rigidity_iterations, 40 * options.substeps);
+      else
+        EXPECT_EQ(rigidity_iterations, 0);
       return std::make_pair(solver.positions(), solver.groupForce(group));
     };
     const auto one = simulate(1);
@@ -566,48 +583,14 @@ TEST(ClothSolver, EveryThreadCountGivesBitIdenticalStates) {
       const auto other = simulate(threads);
       ASSERT_EQ(one.first.size(), other.first.size());
       EXPECT_EQ(std::memcmp(one.first.data(), other.first.data(), one.first.size() * sizeof(Vec3)), 0)
-          << threads << " threads, " << iterations << " iteration(s)";
+          << threads << " threads, " << iterations << " iteration(s)"
+          << (run.implicit_rigidity ? ", implicit rigidity" : "");
       EXPECT_EQ(std::memcmp(one.second.data(), other.second.data(), sizeof(Vec3)), 0);
     }
   }
   SolverOptions options;
   options.threads = -1;
   EXPECT_EQ(options.validate(), "threads must be >= 0 (0 = all cores), got -1");
-}
-
-// The implicit rigidity (SolverOptions::implicit_rigidity; two substeps are far too few for the explicit step
-// on this mesh) sums its conjugate gradients' dot products in fixed chunks: 1, 2 and 3 threads give the same
-// bits, across holds that change the matrix and drop the warm start.
-TEST(ClothSolver, TheImplicitRigidityGivesTheSameBitsOnEveryThreadCount) {
-  auto simulate = [](int threads) {
-    const int n = 48;  // 2304 vertices: three chunks of the solve's rows
-    SolverOptions options;
-    options.threads = threads;
-    options.substeps = 2;
-    options.implicit_rigidity = true;
-    options.self_collision.enabled = false;
-    ClothSolver solver(hangingGrid(n), options);
-    solver.pin(0);
-    const GroupId group = solver.addKinematicGroup({n - 1}, Isometry3::Identity());
-    long iterations = 0;
-    for (int s = 0; s < 40; ++s) {
-      if (s == 13) solver.pin(n * (n - 1));
-      if (s == 26) solver.unpin(n * (n - 1));
-      solver.setGroupTarget(group, Isometry3(Eigen::Translation3d(0.0, 0.3 * s / 40.0, -0.2 * s / 40.0)));
-      iterations += solver.step(kStep).rigidity_iterations;
-    }
-    EXPECT_FALSE(solver.metrics().recovered);
-    EXPECT_GT(iterations, 40 * options.substeps);  // the implicit step ran, more than once a substep
-    return std::make_pair(solver.positions(), solver.groupForce(group));
-  };
-  const auto one = simulate(1);
-  for (const int threads : {2, 3}) {
-    const auto other = simulate(threads);
-    ASSERT_EQ(one.first.size(), other.first.size());
-    EXPECT_EQ(std::memcmp(one.first.data(), other.first.data(), one.first.size() * sizeof(Vec3)), 0)
-        << threads << " threads";
-    EXPECT_EQ(std::memcmp(one.second.data(), other.second.data(), sizeof(Vec3)), 0);
-  }
 }
 
 // The stages whose tests run on the threads only when there are several (the fold stops' first test, the
