@@ -165,7 +165,6 @@ bool ClothNode::init() {
   config.shear_compliance = solver_options.shear_compliance;
   config.bending_rigidity = solver_options.bending_rigidity;
   config.implicit_rigidity = solver_options.implicit_rigidity;
-  config.implicit_rigidity = solver_options.implicit_rigidity;
   config.spring_compliance = solver_options.bending.spring_compliance;
   config.bending_compliance = solver_options.bending.bending_compliance;
   config.strain_damping = solver_options.strain_damping;
@@ -233,10 +232,9 @@ void ClothNode::checkRigidityRange() {
   const std::string substeps_key = fullKey(private_nh_, "solver/substeps");
   ROS_WARN(
       "%s: %g N m is applied at down to 1/%.3g of itself where the cloth bends (a bending length down to "
-      "%.0f %%): at %s = %d and %g Hz the substep is too long for this mesh's explicit rigidity step. %s >= "
-      "%d "
-      "gives the full rigidity (the step's cost grows with the substeps), and so does %s: true (a few sparse "
-      "products per substep instead of one).",
+      "%.0f %%): at %s = %d and %g Hz the substep is too long for this mesh's explicit rigidity step. "
+      "%s >= %d gives the full rigidity (the step's cost grows with the substeps), and so does %s: true (a "
+      "few sparse products per substep instead of one).",
       fullKey(private_nh_, "material/bending_rigidity").c_str(), o.bending_rigidity, ratio,
       100.0 / std::cbrt(ratio), substeps_key.c_str(), o.substeps, options_.rate_hz, substeps_key.c_str(),
       solver_->substepsForExactRigidity(dt), fullKey(private_nh_, "solver/implicit_rigidity").c_str());
@@ -377,7 +375,6 @@ void ClothNode::onReconfigure(const ClothConfig& config, uint32_t /*level*/) {
   options.stretch_compliance = config.stretch_compliance;
   options.shear_compliance = config.shear_compliance;
   options.bending_rigidity = config.bending_rigidity;
-  options.implicit_rigidity = config.implicit_rigidity;
   options.implicit_rigidity = config.implicit_rigidity;
   options.bending.spring_compliance = config.spring_compliance;
   options.bending.bending_compliance = config.bending_compliance;

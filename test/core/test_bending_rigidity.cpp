@@ -389,7 +389,7 @@ TEST(BendingRigidity, TheRatioNamesTheSubstepsThatGiveTheFullRigidity) {
 
 // The implicit step (SolverOptions::implicit_rigidity) gives the full rigidity where the explicit one is far
 // out of its range: with a sixth of the substeps the range needs (ratio 31), the strip settles where the
-// explicit step settles with all of them (0.3 % apart, measured), not 1.56 times as low; and it leaves the
+// explicit step settles with all of them (0.35 % apart, measured), not 1.56 times as low; and it leaves the
 // exact range to the explicit step (no iteration, the same bits).
 TEST(BendingRigidity, TheImplicitStepGivesTheFullRigidityBeyondTheExplicitRange) {
   const int n = 8;
@@ -407,7 +407,9 @@ TEST(BendingRigidity, TheImplicitStepGivesTheFullRigidityBeyondTheExplicitRange)
   EXPECT_EQ(implicit_in_range.drop, exact.drop);
 }
 
-TEST(BendingRigidity, TheRatioIsZeroWithoutRigidityOrWithIterationsAndRefusesABadStep) {
+// No explicit bound without a rigidity, with iterated substeps (XPBD over the elements) or with the implicit
+// step.
+TEST(BendingRigidity, TheRatioIsZeroWhereNoExplicitBoundAppliesAndABadStepIsRefused) {
   SolverOptions options;
   ClothSolver with_rigidity(flatGrid(20), options);
   EXPECT_GT(with_rigidity.bendingRigidityRatio(1.0 / 60), 0.0);
@@ -418,6 +420,9 @@ TEST(BendingRigidity, TheRatioIsZeroWithoutRigidityOrWithIterationsAndRefusesABa
   ClothSolver iterated(flatGrid(20), options);
   EXPECT_EQ(iterated.bendingRigidityRatio(1.0 / 60), 0.0);
   EXPECT_EQ(iterated.substepsForExactRigidity(1.0 / 60), options.substeps);
+  options.iterations = 1;
+  options.implicit_rigidity = true;
+  EXPECT_EQ(ClothSolver(flatGrid(20), options).bendingRigidityRatio(1.0 / 60), 0.0);
   try {
     with_rigidity.bendingRigidityRatio(0.0);
     FAIL() << "dt = 0 was accepted";

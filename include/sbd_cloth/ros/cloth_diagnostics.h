@@ -1,7 +1,7 @@
 // The node's health on /diagnostics (ROS adapter, diagnostic_updater): three statuses, published about once a
 // second from the tick (so rqt_robot_monitor and the diagnostic aggregator show them):
-//   "<node>: simulation"  achieved rate against ~rate (WARN below 90 % of the ticks ROS time asked for), tick
-//   time
+//   "<node>: simulation"  achieved rate against ~rate (WARN below 90 % of the ticks ROS time asked for),
+//                         tick time
 //   "<node>: cloth"       max stretch and degenerate triangles (WARN above ~diagnostics/max_stretch and
 //                         ~diagnostics/degenerate_fraction), NaN recoveries (ERROR when one happened since
 //                         the last report), the fraction of the bending rigidity the substeps allow
