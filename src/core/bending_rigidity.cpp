@@ -692,6 +692,9 @@ int BendingRigidity::solveImplicit(double rigidity, double h, Vec3* x, const dou
     double rz = 0.0, bz = 0.0;
     for (std::size_t v = begin; v < end; ++v) {
       if (w[v] == 0.0) {
+        // The holder's reaction is taken at K (x + d): K x here (before the first iteration's K p overwrites
+        // kx, which shares its buffer), K d after the iterations.
+        held_impulse[v] += -h2g * kx[v];
         r[v].setZero();
         z[v].setZero();
         continue;
@@ -710,24 +713,18 @@ int BendingRigidity::solveImplicit(double rigidity, double h, Vec3* x, const dou
   });
   double rz = sum(s.partial_a);
   const double bz = sum(s.partial_b);
-  // K (x + d) of the held rows, for their reaction: K x now (before the first iteration's K p overwrites kx,
-  // which shares its buffer), K d after the iterations.
-  for (std::size_t v = 0; v < n; ++v)
-    if (w[v] == 0.0) held_impulse[v] += -h2g * kx[v];
   const double threshold = kImplicitTolerance * kImplicitTolerance * std::max(bz, rz);
 
   // p = z, as the product's input.
-  Vec3* p = nullptr;
 #if SBD_CLOTH_SIMD
   auto setP = [&](std::size_t v, const Vec3& value) { setLanes(input4, v, value); };
   auto getP = [&](std::size_t v) { return Vec3(input4[4 * v], input4[4 * v + 1], input4[4 * v + 2]); };
 #else
-  p = s.p.data();
+  Vec3* p = s.p.data();
   input3 = p;
   auto setP = [&](std::size_t v, const Vec3& value) { p[v] = value; };
   auto getP = [&](std::size_t v) { return p[v]; };
 #endif
-  (void)p;
   run([&](std::size_t, std::size_t begin, std::size_t end) {
     for (std::size_t v = begin; v < end; ++v) setP(v, z[v]);
   });
@@ -775,13 +772,15 @@ int BendingRigidity::solveImplicit(double rigidity, double h, Vec3* x, const dou
       }
     });
   }
-  for (std::size_t v = 0; v < n; ++v) {
-    if (w[v] == 0.0) {
-      held_impulse[v] += -h2g * kd[v];
-    } else {
-      x[v] += d[v];
+  run([&](std::size_t, std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) {
+      if (w[v] == 0.0) {
+        held_impulse[v] += -h2g * kd[v];
+      } else {
+        x[v] += d[v];
+      }
     }
-  }
+  });
   return iterations;
 }
 

@@ -192,9 +192,7 @@ void ClothSolver::setOptions(const SolverOptions& options) {
 // --- stepping ----------------------------------------------------------------------------------------------
 
 const StepMetrics& ClothSolver::step(double dt) {
-  if (!(std::isfinite(dt) && dt > 0.0)) {
-    throw std::invalid_argument("step: dt must be a positive number of seconds, got " + std::to_string(dt));
-  }
+  checkStepLength(dt, "step");
   const auto start = std::chrono::steady_clock::now();
   const int substeps = options_.substeps;
   const double h = dt / substeps;
