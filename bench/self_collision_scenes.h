@@ -22,8 +22,8 @@ struct SceneResult {
   std::vector<sbd_cloth::Triangle> triangles;
   sbd_cloth::SelfIntersections intersections;  // at the end
   int below_lower_half = -1;                   // fold: moved-half vertices under the lower half
-  int moved_over_lower_half = 0;               // fold: moved-half vertices over the lower half's area
-  double min_layer_gap = 0.0;                  // fold: their smallest height over the lower half, m (0: none)
+  int moved_over_lower_half = 0;               // fold: moved-half vertices over the lower half as it lies
+  double min_layer_gap = 0.0;                  // fold: their smallest height over it, m (0: none)
   double thickness = 0.0;                      // self-collision thickness in use, m
   int max_self_contacts = 0;                   // over the run
   double ms_per_step = 0.0;                    // median wall time of a step
@@ -40,22 +40,83 @@ inline double median(std::vector<double> values) {
   return values[values.size() / 2];
 }
 
-/// Height of the lower half of an n x n grid cloth of `size` lying in the xy plane (vertex (i, j) at rest at
-/// (i, j) * size / (n - 1)) at the rest point (x, y): bilinear in the current heights of the four vertices
-/// around it. The lower half barely moves in the fold, so its rest xy is a good enough map.
-inline double lowerHalfHeight(const std::vector<Vec3>& x, int n, double size, double px, double py) {
-  const double spacing = size / (n - 1);
-  const double fi = std::clamp(px / spacing, 0.0, n - 1.0 - 1e-9), fj = std::clamp(py / spacing, 0.0, n - 1.0 - 1e-9);
-  const int i = static_cast<int>(fi), j = static_cast<int>(fj);
-  const double a = fi - i, b = fj - j;
-  auto z = [&](int ii, int jj) { return x[jj * n + ii].z(); };
-  return (1 - a) * (1 - b) * z(i, j) + a * (1 - b) * z(i + 1, j) + (1 - a) * b * z(i, j + 1) + a * b * z(i + 1, j + 1);
-}
+/// The lower half of the folded cloth as it lies now: its triangles (every vertex outside the moved half)
+/// projected onto the table, in a uniform grid of their boxes. topAt() is the height of its highest sheet
+/// over a point of the table, i.e. the surface a moved vertex there must lie above. (A map from the rest
+/// positions, as before, read the lower half where it lay at rest: it is dragged towards the fold line and
+/// lifted at the crease, so at n = 100 it counted 77 moved vertices "below" a lower half that was not under
+/// them, and gave a smallest gap of 0 where the surface's is the thickness.)
+class LowerHalfSurface {
+ public:
+  LowerHalfSurface(const std::vector<Vec3>& x, const std::vector<sbd_cloth::Triangle>& triangles,
+                   const std::vector<char>& moved, double cell)
+      : x_(x), cell_(cell) {
+    for (const sbd_cloth::Triangle& t : triangles) {
+      if (!moved[t[0]] && !moved[t[1]] && !moved[t[2]]) lower_.push_back(t);
+    }
+    lo_x_ = lo_y_ = std::numeric_limits<double>::infinity();
+    double hi_x = -lo_x_, hi_y = -lo_y_;
+    for (const sbd_cloth::Triangle& t : lower_) {
+      for (VertexIndex v : t) {
+        lo_x_ = std::min(lo_x_, x[v].x());
+        lo_y_ = std::min(lo_y_, x[v].y());
+        hi_x = std::max(hi_x, x[v].x());
+        hi_y = std::max(hi_y, x[v].y());
+      }
+    }
+    if (lower_.empty()) return;
+    columns_ = static_cast<int>((hi_x - lo_x_) / cell_) + 1;
+    rows_ = static_cast<int>((hi_y - lo_y_) / cell_) + 1;
+    cells_.resize(static_cast<std::size_t>(columns_) * rows_);
+    for (std::size_t k = 0; k < lower_.size(); ++k) {
+      const sbd_cloth::Triangle& t = lower_[k];
+      double x0 = x[t[0]].x(), x1 = x0, y0 = x[t[0]].y(), y1 = y0;
+      for (VertexIndex v : t) {
+        x0 = std::min(x0, x[v].x());
+        x1 = std::max(x1, x[v].x());
+        y0 = std::min(y0, x[v].y());
+        y1 = std::max(y1, x[v].y());
+      }
+      for (int r = row(y0); r <= row(y1); ++r)
+        for (int c = column(x0); c <= column(x1); ++c)
+          cells_[static_cast<std::size_t>(r) * columns_ + c].push_back(k);
+    }
+  }
+  /// The height of the highest lower-half triangle over (px, py); false where none is.
+  bool topAt(double px, double py, double* top) const {
+    if (lower_.empty() || px < lo_x_ || py < lo_y_ || column(px) >= columns_ || row(py) >= rows_)
+      return false;
+    bool found = false;
+    for (std::size_t k : cells_[static_cast<std::size_t>(row(py)) * columns_ + column(px)]) {
+      const Vec3 &a = x_[lower_[k][0]], &b = x_[lower_[k][1]], &c = x_[lower_[k][2]];
+      // Barycentric coordinates of (px, py) in the triangle's projection.
+      const double d = (b.y() - c.y()) * (a.x() - c.x()) + (c.x() - b.x()) * (a.y() - c.y());
+      if (!(std::abs(d) > 0.0)) continue;
+      const double u = ((b.y() - c.y()) * (px - c.x()) + (c.x() - b.x()) * (py - c.y())) / d;
+      const double v = ((c.y() - a.y()) * (px - c.x()) + (a.x() - c.x()) * (py - c.y())) / d;
+      if (u < 0.0 || v < 0.0 || u + v > 1.0) continue;
+      const double z = u * a.z() + v * b.z() + (1.0 - u - v) * c.z();
+      *top = found ? std::max(*top, z) : z;
+      found = true;
+    }
+    return found;
+  }
+
+ private:
+  int column(double px) const { return std::max(0, static_cast<int>((px - lo_x_) / cell_)); }
+  int row(double py) const { return std::max(0, static_cast<int>((py - lo_y_) / cell_)); }
+  const std::vector<Vec3>& x_;
+  double cell_;
+  std::vector<sbd_cloth::Triangle> lower_;
+  double lo_x_ = 0.0, lo_y_ = 0.0;
+  int columns_ = 0, rows_ = 0;
+  std::vector<std::vector<std::size_t>> cells_;
+};
 
 /// Fold in half: an n x n cloth of 1 m lies on a table (z = 0). A grasp on its edge x = 0 moves along a half
 /// circle over the middle line x = 0.5 at `speed` m/s to just short of the opposite edge, releases, and the
-/// cloth settles for `settle` s. Judged: moved-half vertices (rest x < 0.5) that lie over the lower half must
-/// be above it, by at least half the thickness.
+/// cloth settles for `settle` s. Judged: moved-half vertices (rest x < 0.5) that lie over the lower half as
+/// it lies now (LowerHalfSurface) must be above it, by at least half the thickness.
 inline SceneResult runFold(int n, sbd_cloth::SolverOptions options, double speed, double settle = 1.0,
                            double rate = 60.0) {
   constexpr double kSize = 1.0;
@@ -109,12 +170,16 @@ inline SceneResult runFold(int n, sbd_cloth::SolverOptions options, double speed
   result.ms_per_step = median(times);
   result.below_lower_half = 0;
   result.min_layer_gap = std::numeric_limits<double>::infinity();
+  std::vector<char> moved(x.size(), 0);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n / 2; ++i) moved[j * n + i] = 1;
+  const LowerHalfSurface lower(x, result.mesh.triangles, moved, kSize / (n - 1));
   for (int j = 0; j < n; ++j) {
     for (int i = 0; i < n / 2; ++i) {
       const Vec3& p = x[j * n + i];
-      // Only where the moved vertex is over the lower half's rest area (not past the fold line or the edges).
-      if (!(p.x() > 0.5 * kSize + 1e-9 && p.x() < kSize && p.y() > 0.0 && p.y() < kSize)) continue;
-      const double gap = p.z() - lowerHalfHeight(x, n, kSize, p.x(), p.y());
+      double top = 0.0;
+      if (!lower.topAt(p.x(), p.y(), &top)) continue;  // not over the lower half (past its edge or the fold)
+      const double gap = p.z() - top;
       ++result.moved_over_lower_half;
       result.min_layer_gap = std::min(result.min_layer_gap, gap);
       if (gap < 0.0) ++result.below_lower_half;
