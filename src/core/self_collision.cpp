@@ -695,7 +695,6 @@ void SelfCollision::updateTilts() {
 void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities,
                               const std::vector<double>& inverse_masses, const Vec3& gravity, double dt,
                               double thickness, int substeps) {
-  bool rebuild = false;
   if (thickness != thickness_) {
     if (!(thickness > 0.0 && std::isfinite(thickness))) {
       throw std::invalid_argument("self-collision thickness must be a finite number > 0, got " +
@@ -704,7 +703,6 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
     thickness_ = thickness;
     buildRestFilter();
     updateTilts();
-    rebuild = true;
   }
   const std::size_t n = positions.size();
   // Each vertex's acceleration over the previous step predicts its path through this one (gravity alone at
@@ -732,18 +730,11 @@ void SelfCollision::beginStep(const std::vector<Vec3>& positions, const std::vec
   exhausted_ = false;
   step_start_ += last_step_;
   last_step_ = dt;
-  // The last build predicted kHorizonSteps steps ahead: its candidates hold for this step too while every
-  // vertex is still within the slack of the path predicted then.
-  if (!rebuild && builds_ > 0 && origin_.size() == n && horizon_end_ >= step_start_ + dt * (1.0 - 1e-9)) {
-    findLeftVertices(positions, step_start_);
-    if (!left_.empty() && left_.size() * 4 <= n) findCandidates(positions, velocities, step_start_, left_);
-    if (left_.size() * 4 <= n) {
-      findTangles(positions);
-      return;
-    }
-  }
-  const double horizon = horizonLength(velocities, dt / substeps, substeps, substeps);
-  horizon_end_ = step_start_ + std::min(kHorizonSteps * dt, horizon);
+  // Every step builds: a horizon ends within its step (horizonLength() counts the step's substeps only).
+  // Predicting two or four steps ahead instead, with the last build's candidates kept while every vertex
+  // stays within the slack of its path, made more vertices leave their paths than it saved builds (a 30 x 30
+  // cloth hanging from a corner: 12.7 and 14.5 against 9.4 ms a step; docs/results.md).
+  horizon_end_ = step_start_ + horizonLength(velocities, dt / substeps, substeps, substeps);
   left_.clear();
   findCandidates(positions, velocities, step_start_, left_);
   findTangles(positions);

@@ -250,9 +250,6 @@ class SelfCollision {
   /// The 40 x 40 cloth swinging from a corner then kept 3,000 instead of 25,000 candidates per step and ran
   /// 1.4x faster, at the price of more re-finds, which refitLeft() keeps cheap (docs/results.md).
   static constexpr double kSlackFloor = 0.1;
-  /// Steps a build predicts ahead at most: one, so that the step's acceleration predicts well; a build costs
-  /// about a refit (the flat parts are culled), and a longer horizon made more vertices leave their paths.
-  static constexpr double kHorizonSteps = 1.0;
   /// How far, in thicknesses, the cloth's parts may move relative to each other within one horizon: the
   /// horizon is shortened to whole substeps until the spread of the vertex velocities covers at most this
   /// (horizonLength()). Every pair whose relative motion could close its gap within the horizon is a
