@@ -224,7 +224,8 @@ std::string describeBending(const ClothSolver& solver) {
 void ClothNode::checkRigidityRange() {
   const double dt = 1.0 / options_.rate_hz;
   const double ratio = solver_->bendingRigidityRatio(dt);
-  diagnostics_->rigidityRange(ratio, solver_->substepsForExactRigidity(dt));
+  const int exact_substeps = solver_->substepsForExactRigidity(dt);
+  diagnostics_->rigidityRange(ratio, exact_substeps);
   if (ratio <= 1.0) return;
   const SolverOptions& o = solver_->options();
   // The rigidity's explicit step (docs/algorithm.md "Bending rigidity") is stable only for r_v <= 1; beyond,
@@ -237,7 +238,7 @@ void ClothNode::checkRigidityRange() {
       "few sparse products per substep instead of one).",
       fullKey(private_nh_, "material/bending_rigidity").c_str(), o.bending_rigidity, ratio,
       100.0 / std::cbrt(ratio), substeps_key.c_str(), o.substeps, options_.rate_hz, substeps_key.c_str(),
-      solver_->substepsForExactRigidity(dt), fullKey(private_nh_, "solver/implicit_rigidity").c_str());
+      exact_substeps, fullKey(private_nh_, "solver/implicit_rigidity").c_str());
 }
 
 void ClothNode::logSummary(const std::string& mesh_description) const {
