@@ -378,13 +378,13 @@ TEST(BendingRigidity, TheRatioNamesTheSubstepsThatGiveTheFullRigidity) {
   ASSERT_GT(soft.ratio, 1.0);
   const int named = soft.exact_substeps;
   EXPECT_GT(named, few);
-  EXPECT_LE(settleClampedStrip(n, named).ratio, 1.0);
+  const SettledStrip at_named = settleClampedStrip(n, named);
+  EXPECT_LE(at_named.ratio, 1.0);
   EXPECT_GT(settleClampedStrip(n, named - 1).ratio, 1.0);  // the fewest
   const double elastica =
       solveCantileverElastica(2.0 * bendingLength(5e-6, 0.12, 9.81), 5e-6, 0.12 * 9.81).tip_deflection;
   EXPECT_GT(soft.drop, 1.1 * exact.drop) << "with " << few << " substeps (ratio " << soft.ratio << ")";
-  EXPECT_LT(std::abs(settleClampedStrip(n, named).drop / elastica - 1.0), 0.05)
-      << "with " << named << " substeps";
+  EXPECT_LT(std::abs(at_named.drop / elastica - 1.0), 0.05) << "with " << named << " substeps";
 }
 
 // The implicit step (SolverOptions::implicit_rigidity) gives the full rigidity where the explicit one is far
