@@ -117,7 +117,12 @@ class CarryTest(ContactFixture):
         moved = centroid(self.latest())
         dx = moved[0] - start[0]
         print('[contact] carry: the cloth moved %.4f m along x with the 0.2 m tray' % dx, flush=True)
-        self.assertAlmostEqual(dx, 0.2, delta=0.005)
+        # Carried, not left behind (0 m without friction) nor flung: in seven fresh-clone runs of the test command
+        # on 2026-12-18 the cloth moved 0.2004-0.2050 m, always a little further than the tray. The tray moves in
+        # steps of this script's broadcasts (time.sleep(0.02), at the mercy of the machine's load), so the cloth
+        # keeps some of a step's speed when the tray stops; how much depends on the timing (a bound of 5 mm was
+        # exceeded once, by 0.02 mm).
+        self.assertAlmostEqual(dx, 0.2, delta=0.01)
         self.assertAlmostEqual(moved[1], start[1], delta=0.002)
         # Lost frame: no more 'tray' transforms. The table holds its last pose: the cloth still lies on it.
         with self.tray.lock:
